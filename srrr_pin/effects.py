@@ -1,0 +1,315 @@
+"""Effects the paper's model lacks (conventions.md, 'Effects the paper's model lacks').
+
+Each effect is a small frozen record with a precise physical meaning; the
+assembler adds it to the same global matrices as the nominal model:
+
+* ``joint_compliance``: a torsional spring k (N m/rad) about the axis of joint A, B
+  or C between the two bodies it connects.  It adds one independent coordinate,
+  the relative rotation phi of the distal body (rod AB for A, BC for B, CD for C)
+  about the joint axis; the other five relative motions stay rigid.
+* ``joint_mass``: a rigid mass m (kg) with isotropic rotary inertia I (kg m^2) at
+  joint B or C, carried by the joint's proximal node (the end of rod AB for B, of
+  rod BC for C); at A it rides on the platform.
+* ``foot_compliance``: translational springs k_n along the wall normal and k_t in
+  the wall plane between foot D and the wall; the foot's translation becomes three
+  coordinates, its rotations stay free.
+* ``payload``: a rigid point mass m fixed to the platform at ``offset`` (u, v, w).
+* ``rod_stiffness``: factor on EI (both planes) of a rod, optionally over a span
+  [s0, s1] of it (s from its first-named joint); ``EA_factor`` and ``GJ_factor``
+  scale the axial and torsional rigidity.  Span ends become element nodes.
+* ``material``: factors on E (G follows, nu fixed) and on the rods' density.  The
+  platform's mass matrix (Eq. 47) is given directly and is not scaled.
+
+``limb`` is ``"all"`` (the default) or 1..4.  Unknown families or keys, missing
+values, negative stiffness or mass are :class:`~srrr_pin.errors.ModelFileError`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+from .coordinates import point_map, selector
+from .errors import ModelFileError
+from .parameters import JOINT_NAMES, LIMBS, ROD_NAMES
+
+
+def _limbs(limb) -> tuple:
+    return LIMBS if limb == "all" else (int(limb),)
+
+
+class _Checked:
+    """Checks and normalises the fields against the family's schema on construction."""
+
+    def __post_init__(self):
+        for key, (_, kind) in _SCHEMA[self.family].items():
+            value = _check(kind, getattr(self, key), f"{self.family}.{key}")
+            object.__setattr__(self, key, value)
+
+
+@dataclass(frozen=True)
+class JointCompliance(_Checked):
+    joint: str
+    k: float
+    limb: object = "all"
+    family: str = field(default="joint_compliance", init=False)
+
+    def limbs(self):
+        return _limbs(self.limb)
+
+
+@dataclass(frozen=True)
+class JointMass(_Checked):
+    joint: str
+    m: float
+    I: float = 0.0  # noqa: E741 - the spec's name
+    limb: object = "all"
+    family: str = field(default="joint_mass", init=False)
+
+    def limbs(self):
+        return _limbs(self.limb)
+
+
+@dataclass(frozen=True)
+class FootCompliance(_Checked):
+    k_n: float
+    k_t: float
+    limb: object = "all"
+    family: str = field(default="foot_compliance", init=False)
+
+    def limbs(self):
+        return _limbs(self.limb)
+
+
+@dataclass(frozen=True)
+class Payload(_Checked):
+    m: float
+    offset: tuple = (0.0, 0.0, 0.0)
+    family: str = field(default="payload", init=False)
+
+
+@dataclass(frozen=True)
+class RodStiffness(_Checked):
+    rod: str
+    factor: float = 1.0
+    limb: object = "all"
+    span: tuple = (0.0, 1.0)
+    EA_factor: float = 1.0
+    GJ_factor: float = 1.0
+    family: str = field(default="rod_stiffness", init=False)
+
+    def limbs(self):
+        return _limbs(self.limb)
+
+    def rods(self):
+        return ROD_NAMES if self.rod == "all" else (self.rod,)
+
+
+@dataclass(frozen=True)
+class Material(_Checked):
+    E_factor: float = 1.0
+    density_factor: float = 1.0
+    family: str = field(default="material", init=False)
+
+
+FAMILIES = {
+    "joint_compliance": JointCompliance,
+    "joint_mass": JointMass,
+    "foot_compliance": FootCompliance,
+    "payload": Payload,
+    "rod_stiffness": RodStiffness,
+    "material": Material,
+}
+# key -> (required, kind) per family; kinds: nonneg, positive, joint, limb, rod, vec3, span
+_SCHEMA = {
+    "joint_compliance": {"joint": (True, "joint"), "limb": (False, "limb"), "k": (True, "nonneg")},
+    "joint_mass": {"joint": (True, "joint"), "limb": (False, "limb"), "m": (True, "nonneg"), "I": (False, "nonneg")},
+    "foot_compliance": {"limb": (False, "limb"), "k_n": (True, "nonneg"), "k_t": (True, "nonneg")},
+    "payload": {"m": (True, "nonneg"), "offset": (True, "vec3")},
+    "rod_stiffness": {"limb": (False, "limb"), "rod": (True, "rod"), "factor": (False, "positive"),
+                      "span": (False, "span"), "EA_factor": (False, "positive"), "GJ_factor": (False, "positive")},
+    "material": {"E_factor": (False, "positive"), "density_factor": (False, "positive")},
+}
+
+
+def _number(value, where):
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise ModelFileError(f"{where}: must be a finite number, got {value!r}")
+    return float(value)
+
+
+def _check(kind, value, where):
+    if kind == "nonneg":
+        v = _number(value, where)
+        if v < 0:
+            raise ModelFileError(f"{where}: must not be negative, got {v!r}")
+        return v
+    if kind == "positive":
+        v = _number(value, where)
+        if v <= 0:
+            raise ModelFileError(f"{where}: must be positive, got {v!r}")
+        return v
+    if kind == "joint":
+        if value not in JOINT_NAMES:
+            raise ModelFileError(f"{where}: joint must be one of {list(JOINT_NAMES)}, got {value!r}")
+        return value
+    if kind == "rod":
+        if value not in (*ROD_NAMES, "all"):
+            raise ModelFileError(f"{where}: rod must be one of {[*ROD_NAMES, 'all']}, got {value!r}")
+        return value
+    if kind == "limb":
+        if value == "all":
+            return value
+        if isinstance(value, bool) or value not in LIMBS:
+            raise ModelFileError(f"{where}: limb must be 'all' or 1..4, got {value!r}")
+        return int(value)
+    if kind == "vec3":
+        if not isinstance(value, (list, tuple)) or len(value) != 3:
+            raise ModelFileError(f"{where}: must be a list of three numbers (m), got {value!r}")
+        return tuple(_number(v, f"{where}[{i}]") for i, v in enumerate(value))
+    if kind == "span":
+        if not isinstance(value, (list, tuple)) or len(value) != 2:
+            raise ModelFileError(f"{where}: must be [s0, s1], got {value!r}")
+        s0, s1 = (_number(v, f"{where}[{i}]") for i, v in enumerate(value))
+        if not 0.0 <= s0 < s1 <= 1.0:
+            raise ModelFileError(f"{where}: must satisfy 0 <= s0 < s1 <= 1, got {[s0, s1]}")
+        return (s0, s1)
+    raise AssertionError(kind)
+
+
+def effect_from_dict(obj, where: str = "effect"):
+    """An effect record from its JSON object; ``where`` names it in errors."""
+    if not isinstance(obj, dict):
+        raise ModelFileError(f"{where}: must be an object with a 'family' key")
+    family = obj.get("family")
+    if family not in FAMILIES:
+        raise ModelFileError(f"{where}: unknown effect family {family!r}; known: {sorted(FAMILIES)}")
+    schema = _SCHEMA[family]
+    unknown = sorted(set(obj) - set(schema) - {"family"})
+    if unknown:
+        raise ModelFileError(f"{where}: unknown key(s) {unknown} for family {family}; "
+                             f"allowed: {sorted(schema)}")
+    kwargs = {}
+    for key, (required, kind) in schema.items():
+        if key not in obj:
+            if required:
+                raise ModelFileError(f"{where}: family {family} needs key {key!r}")
+            continue
+        kwargs[key] = _check(kind, obj[key], f"{where}.{key}")
+    return FAMILIES[family](**kwargs)
+
+
+def effect_to_dict(effect) -> dict:
+    """JSON object of an effect (the model-file format)."""
+    d = asdict(effect)
+    out = {"family": d.pop("family")}
+    for k, v in d.items():
+        out[k] = list(v) if isinstance(v, tuple) else v
+    return out
+
+
+def validate_effects(effects) -> tuple:
+    """Check a list of effects for conflicts; return it as a tuple.
+
+    Two effects on the same joint, foot, or overlapping span of a rod, or two
+    ``material`` effects, are an error: their combination would be a guess.
+    """
+    effects = tuple(effects)
+    seen = {}
+    spans = {}
+    for n, e in enumerate(effects):
+        if not isinstance(e, tuple(FAMILIES.values())):
+            raise ModelFileError(f"effects[{n}]: not an effect: {e!r}")
+        keys = []
+        if isinstance(e, (JointCompliance, JointMass)):
+            keys = [(e.family, limb, e.joint) for limb in e.limbs()]
+        elif isinstance(e, FootCompliance):
+            keys = [(e.family, limb) for limb in e.limbs()]
+        elif isinstance(e, Material):
+            keys = [(e.family,)]
+        elif isinstance(e, RodStiffness):
+            for limb in e.limbs():
+                for rod in e.rods():
+                    for m, (s0, s1) in spans.get((limb, rod), []):
+                        if e.span[0] < s1 and s0 < e.span[1]:
+                            raise ModelFileError(f"effects[{n}]: rod_stiffness on limb {limb} rod {rod} overlaps "
+                                                 f"effects[{m}] (spans {list(e.span)} and {[s0, s1]})")
+                    spans.setdefault((limb, rod), []).append((n, e.span))
+        for key in keys:
+            if key in seen:
+                raise ModelFileError(f"effects[{n}]: {e.family} given twice for "
+                                     f"{' '.join(map(str, key[1:])) or 'the robot'} (also effects[{seen[key]}])")
+            seen[key] = n
+    return effects
+
+
+# --- how effects enter the model ---------------------------------------------------------
+def compliant_joints(effects) -> set:
+    """(limb, joint) pairs with a torsional spring (they get a relative-rotation coordinate)."""
+    return {(limb, e.joint) for e in effects if isinstance(e, JointCompliance) for limb in e.limbs()}
+
+
+def compliant_feet(effects) -> set:
+    """Limbs whose foot translates on springs (they get three translation coordinates)."""
+    return {limb for e in effects if isinstance(e, FootCompliance) for limb in e.limbs()}
+
+
+def material_factors(effects) -> tuple:
+    """(E_factor, density_factor) of the ``material`` effect, (1, 1) without one."""
+    for e in effects:
+        if isinstance(e, Material):
+            return e.E_factor, e.density_factor
+    return 1.0, 1.0
+
+
+def rod_breakpoints(effects, limb: int, rod: str) -> set:
+    """Span ends of ``rod_stiffness`` effects on this rod: they become element nodes."""
+    return {s for e in effects if isinstance(e, RodStiffness) and limb in e.limbs() and rod in e.rods()
+            for s in e.span}
+
+
+def element_factors(effects, limb: int, rod: str, nodes_s) -> np.ndarray:
+    """Factors (EI, EA, GJ) of each element of a rod, shape (m, 3)."""
+    s = np.asarray(nodes_s, dtype=float)
+    factors = np.ones((s.size - 1, 3))
+    mid = 0.5 * (s[:-1] + s[1:])
+    for e in effects:
+        if isinstance(e, RodStiffness) and limb in e.limbs() and rod in e.rods():
+            inside = (mid > e.span[0]) & (mid < e.span[1])
+            factors[inside] *= (e.factor, e.EA_factor, e.GJ_factor)
+    return factors
+
+
+def effect_terms(effect, layout, geometry) -> list:
+    """Contributions ``(matrix, C, Gamma)`` of one effect at a pose.
+
+    ``matrix`` is ``'K'`` or ``'M'``; the effect adds ``Gamma^T C Gamma`` to it
+    (``C`` dense (k, k), ``Gamma`` sparse (k, n)).  Effects that change the rods
+    (``rod_stiffness``, ``material``) act on the element sections instead and
+    return nothing here.
+    """
+    terms = []
+    if isinstance(effect, JointCompliance):
+        for limb in effect.limbs():
+            idx = layout.relative[(limb, effect.joint)]
+            terms.append(("K", np.array([[effect.k]]), selector(layout, idx, 1)))
+    elif isinstance(effect, FootCompliance):
+        for limb in effect.limbs():
+            idx = layout.foot_translation[limb]
+            # the wall normal is world z (conventions.md)
+            terms.append(("K", np.diag([effect.k_t, effect.k_t, effect.k_n]), selector(layout, idx, 3)))
+    elif isinstance(effect, JointMass):
+        C = np.diag([effect.m] * 3 + [effect.I] * 3)
+        for limb in effect.limbs():
+            k = LIMBS.index(limb)
+            if effect.joint == "A":
+                gamma = point_map(layout, geometry.origin, geometry.points[k, 0])
+            else:
+                gamma = selector(layout, layout.joint_node[(limb, effect.joint)], 6)
+            terms.append(("M", C, gamma))
+    elif isinstance(effect, Payload):
+        point = geometry.origin + geometry.rotation @ np.asarray(effect.offset)
+        terms.append(("M", effect.m * np.eye(3), point_map(layout, geometry.origin, point, rows_wanted=3)))
+    return terms

@@ -1,0 +1,51 @@
+"""Errors raised on bad input. Each names where the problem is (file, row, column, pose, limb)."""
+
+
+class SrrrPinError(ValueError):
+    """Base class of every input error of srrr-pin."""
+
+
+class PoseError(SrrrPinError):
+    """A pose that cannot be set up: unreachable foot, degenerate geometry.
+
+    Attributes
+    ----------
+    pose : str
+        Pose id.
+    limb : int or None
+        Limb 1..4 at fault, when one is.
+    """
+
+    def __init__(self, message: str, pose: str = "", limb: int | None = None):
+        super().__init__(message)
+        self.pose = pose
+        self.limb = limb
+
+
+class DataFormatError(SrrrPinError):
+    """A malformed data file: missing or extra column, bad value, duplicated id.
+
+    Attributes
+    ----------
+    path : str
+        File at fault.
+    row : int or None
+        1-based line number in the file (the header is line 1).
+    column : str or None
+        Column name.
+    """
+
+    def __init__(self, message: str, path: str = "", row: int | None = None, column: str | None = None):
+        where = str(path)
+        if row is not None:
+            where += f", row {row}"
+        if column is not None:
+            where += f", column '{column}'"
+        super().__init__(f"{where}: {message}" if where else message)
+        self.path = str(path)
+        self.row = row
+        self.column = column
+
+
+class ModelFileError(SrrrPinError):
+    """A bad model description: unknown effect family or key, negative stiffness or mass."""

@@ -1,0 +1,270 @@
+"""The robot model (immutable description) and its data (per-pose workspace).
+
+As in Pinocchio, a :class:`Model` describes the robot and never changes; a
+:class:`Data` holds everything computed at a pose.  Algorithms are functions
+``verb(model, data, ...)``:
+
+>>> from srrr_pin import build_model, named_pose, set_pose, assemble, compute_modes
+>>> model = build_model(elements_per_rod=3)
+>>> data = model.createData()
+>>> _ = set_pose(model, data, named_pose("paper1"))
+>>> K, M = assemble(model, data)
+>>> K.shape                      # 72 t - 6 coordinates
+(210, 210)
+>>> freqs, _ = compute_modes(model, data, 6)
+>>> bool(40 < freqs[0] < 43)
+True
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .beam import MASS_KINDS, Section, rod_matrices
+from .coordinates import ROD_ORDER, build_layout
+from .effects import (
+    compliant_feet,
+    compliant_joints,
+    effect_from_dict,
+    effect_to_dict,
+    element_factors,
+    material_factors,
+    rod_breakpoints,
+    validate_effects,
+)
+from .errors import ModelFileError
+from .kinematics import Pose, configuration, inverse_kinematics, limb_geometry
+from .parameters import Parameters, parameters_from_dict
+from .urdf import build_pinocchio_model
+
+#: Span ends closer than this (in s) to an existing node snap onto it.
+NODE_MERGE_TOLERANCE = 1e-9
+
+
+@dataclass(frozen=True, eq=False)
+class RodModel:
+    """One rod's discretisation and local matrices (pose independent).
+
+    Attributes
+    ----------
+    limb : int
+    rod : str
+    length : float
+        m.
+    nodes_s : ndarray, shape (m + 1,)
+        Node positions along the rod (0 at its first-named joint).
+    sections : tuple of Section, length m
+    K_local, M_local : ndarray, shape (6 (m + 1), 6 (m + 1))
+        Rod stiffness and mass in rod axes, Eq. (19).
+    """
+
+    limb: int
+    rod: str
+    length: float
+    nodes_s: np.ndarray
+    sections: tuple
+    K_local: np.ndarray
+    M_local: np.ndarray
+
+
+@dataclass(frozen=True, eq=False)
+class Model:
+    """Immutable description of the flexible 4SRRR robot.
+
+    Build it with :func:`build_model` or :func:`load_model`.
+
+    Attributes
+    ----------
+    parameters : Parameters
+    effects : tuple
+        Effect records (:mod:`srrr_pin.effects`).
+    elements_per_rod : int
+        t.
+    mass : {'consistent', 'paper'}
+    pin_model : pinocchio.Model
+        From the generated URDF, free-flyer root.
+    rods : dict
+        ``(limb, rod) -> RodModel``.
+    layout : CoordinateLayout
+    """
+
+    parameters: Parameters
+    effects: tuple
+    elements_per_rod: int
+    mass: str
+    pin_model: object
+    rods: dict
+    layout: object
+
+    @property
+    def n_dof(self) -> int:
+        """Number of independent coordinates (72 t - 6 for the nominal model)."""
+        return self.layout.n
+
+    def createData(self) -> Data:  # noqa: N802 - Pinocchio's name
+        return Data(self)
+
+    def to_dict(self) -> dict:
+        """The model-file JSON object of this model."""
+        return {
+            "parameters": self.parameters.to_dict(),
+            "elements_per_rod": self.elements_per_rod,
+            "mass": self.mass,
+            "effects": [effect_to_dict(e) for e in self.effects],
+        }
+
+
+class Data:
+    """Per-pose workspace of a :class:`Model`.
+
+    Attributes
+    ----------
+    pin_data : pinocchio.Data
+    pose : Pose or None
+    q : ndarray or None
+        Pinocchio configuration.
+    geometry : LimbGeometry or None
+    rod_gamma : scipy.sparse matrix or None
+        Map from coordinates to rod node DOFs.
+    K, M : scipy.sparse matrices or None
+    freq_hz : ndarray or None
+    modes : ndarray or None
+        Mass-normalised mode shapes, shape (n, N).
+    """
+
+    def __init__(self, model: Model):
+        self.pin_data = model.pin_model.createData()
+        self.pose = None
+        self.q = None
+        self.geometry = None
+        self.rod_gamma = None
+        self.K = None
+        self.M = None
+        self.freq_hz = None
+        self.modes = None
+
+
+def rod_nodes(elements_per_rod: int, breakpoints=()) -> np.ndarray:
+    """t uniform elements, with extra nodes at ``breakpoints`` (merged within tolerance)."""
+    s = list(np.linspace(0.0, 1.0, elements_per_rod + 1))
+    for b in sorted(breakpoints):
+        if min(abs(b - x) for x in s) > NODE_MERGE_TOLERANCE:
+            s.append(b)
+    return np.array(sorted(s))
+
+
+def _sections(p: Parameters, factors: np.ndarray, e_factor: float, rho_factor: float) -> tuple:
+    E, G = p.E * e_factor, p.G * e_factor
+    A, I, J, As = p.area, p.second_moment, p.polar_moment, p.shear_area
+    rho = p.density * rho_factor
+    out = []
+    for f_ei, f_ea, f_gj in factors:
+        out.append(Section(EA=E * A * f_ea, GJ=G * J * f_gj, EIy=E * I * f_ei, EIz=E * I * f_ei,
+                           GAy=G * As, GAz=G * As, rhoA=rho * A, rhoIy=rho * I, rhoIz=rho * I, rhoJ=rho * J))
+    return tuple(out)
+
+
+def build_model(parameters: Parameters | None = None, effects=(), elements_per_rod: int = 10,
+                mass: str = "consistent") -> Model:
+    """Build a :class:`Model`.
+
+    Parameters
+    ----------
+    parameters : Parameters, optional
+        Defaults: the stated parameters (conventions.md).
+    effects : sequence of effect records
+        See :mod:`srrr_pin.effects`.
+    elements_per_rod : int
+        t >= 1 Timoshenko elements per rod.
+    mass : {'consistent', 'paper'}
+        Element mass matrix (see :mod:`srrr_pin.beam`).
+    """
+    p = parameters or Parameters()
+    t = elements_per_rod
+    if isinstance(t, bool) or not isinstance(t, (int, np.integer)) or t < 1:
+        raise ModelFileError(f"elements_per_rod must be an integer >= 1, got {elements_per_rod!r}")
+    if mass not in MASS_KINDS:
+        raise ModelFileError(f"unknown mass matrix {mass!r}; choose from {sorted(MASS_KINDS)}")
+    effects = validate_effects(effects)
+    e_factor, rho_factor = material_factors(effects)
+    rods = {}
+    for limb, rod in ROD_ORDER:
+        s = rod_nodes(int(elements_per_rod), rod_breakpoints(effects, limb, rod))
+        sections = _sections(p, element_factors(effects, limb, rod, s), e_factor, rho_factor)
+        length = p.rod_length(rod)
+        K, M = rod_matrices(s, length, sections, mass)
+        rods[(limb, rod)] = RodModel(limb, rod, length, s, sections, K, M)
+    layout = build_layout({k: r.nodes_s for k, r in rods.items()}, compliant_joints(effects), compliant_feet(effects))
+    return Model(p, effects, int(elements_per_rod), mass, build_pinocchio_model(p), rods, layout)
+
+
+def set_pose(model: Model, data: Data, pose: Pose):
+    """Inverse kinematics -> q -> Pinocchio frame placements -> rod geometry.
+
+    Clears what ``data`` held for a previous pose.
+
+    Returns
+    -------
+    LimbGeometry
+
+    Raises
+    ------
+    PoseError
+        Unreachable pose (names the pose and the limb).
+    """
+    angles = inverse_kinematics(pose, model.parameters)
+    q = configuration(model.pin_model, pose, angles)
+    geometry = limb_geometry(model.pin_model, data.pin_data, q, pose)
+    data.pose, data.q, data.geometry = pose, q, geometry
+    data.rod_gamma = data.K = data.M = data.freq_hz = data.modes = None
+    return geometry
+
+
+MODEL_FILE_KEYS = ("parameters", "elements_per_rod", "mass", "effects")
+
+
+def model_from_dict(obj: dict, source: str = "model", elements_per_rod: int | None = None,
+                    mass: str | None = None) -> Model:
+    """A model from the JSON object of a model file.
+
+    ``elements_per_rod`` / ``mass``, when given, override the file (the CLI's flags).
+    """
+    if not isinstance(obj, dict):
+        raise ModelFileError(f"{source}: must be a JSON object with keys {list(MODEL_FILE_KEYS)}")
+    unknown = sorted(set(obj) - set(MODEL_FILE_KEYS))
+    if unknown:
+        raise ModelFileError(f"{source}: unknown key(s) {unknown}; allowed: {list(MODEL_FILE_KEYS)}")
+    params = parameters_from_dict(obj.get("parameters", {}), f"{source}: parameters")
+    effects_obj = obj.get("effects", [])
+    if not isinstance(effects_obj, list):
+        raise ModelFileError(f"{source}: effects must be a list")
+    effects = [effect_from_dict(e, f"{source}: effects[{i}]") for i, e in enumerate(effects_obj)]
+    t = elements_per_rod if elements_per_rod is not None else obj.get("elements_per_rod", 10)
+    m = mass if mass is not None else obj.get("mass", "consistent")
+    try:
+        return build_model(params, effects, t, m)
+    except ModelFileError as exc:
+        raise ModelFileError(f"{source}: {exc}") from None
+
+
+def load_model(path, elements_per_rod: int | None = None, mass: str | None = None) -> Model:
+    """Load a model file (``--model FILE.json``)."""
+    path = Path(path)
+    try:
+        obj = json.loads(path.read_text())
+    except FileNotFoundError:
+        raise ModelFileError(f"{path}: file not found") from None
+    except json.JSONDecodeError as exc:
+        raise ModelFileError(f"{path}: not valid JSON ({exc})") from None
+    return model_from_dict(obj, str(path), elements_per_rod, mass)
+
+
+def save_model(model: Model, path) -> Path:
+    """Write ``model`` as a model file."""
+    path = Path(path)
+    path.write_text(json.dumps(model.to_dict(), indent=2) + "\n")
+    return path

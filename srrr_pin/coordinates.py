@@ -255,3 +255,34 @@ def rod_gamma(layout: CoordinateLayout, geometry, nodes_s: dict) -> sp.csr_matri
                 vals.extend(axis)
             base += 6
     return sp.csr_matrix((vals, (rows, cols)), shape=(base, layout.n))
+
+
+def rigid_motions(layout: CoordinateLayout, geometry, nodes_s: dict) -> np.ndarray:
+    """Coordinates of the six rigid motions of the whole locked robot.
+
+    Column k is the coordinate vector of the unit twist k of the platform in
+    *platform* axes, ``(v_u, v_v, v_w, omega_u, omega_v, omega_w)`` at o: the
+    velocity convention of Pinocchio's free flyer.  Every node moves with
+    ``d = v + omega x (p - o)``, ``r = omega``; joint relative rotations are zero.
+    Only meaningful where the feet may translate (released feet).
+
+    Returns
+    -------
+    ndarray, shape (n, 6)
+    """
+    gamma = sp.vstack([rod_gamma(layout, geometry, nodes_s), selector(layout, layout.o, 6)]).toarray()
+    o, R = geometry.origin, geometry.rotation
+    positions = [rod_node_positions(geometry, limb, rod, nodes_s[(limb, rod)]) for limb, rod in ROD_ORDER]
+    positions = np.vstack([*positions, o[None, :]])
+    out = np.zeros((layout.n, 6))
+    for k in range(6):
+        twist = np.zeros(6)
+        twist[k] = 1.0
+        v, w = R @ twist[:3], R @ twist[3:]
+        target = np.hstack([v + np.cross(w, positions - o), np.broadcast_to(w, positions.shape)]).ravel()
+        out[:, k] = np.linalg.lstsq(gamma, target, rcond=None)[0]
+        residual = np.abs(gamma @ out[:, k] - target).max()
+        if residual > 1e-9:
+            raise ValueError("the coordinates cannot represent a rigid motion (are the feet fixed?): "
+                             f"residual {residual:.3g}")
+    return out

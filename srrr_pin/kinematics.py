@@ -262,14 +262,23 @@ def limb_geometry(pin_model, pin_data, q: np.ndarray, pose: Pose) -> LimbGeometr
     return LimbGeometry(root.translation.copy(), root.rotation.copy(), points, axes, frames)
 
 
-def read_poses(path) -> list:
+def read_poses(path, parameters: Parameters | None = None, check_reach: bool = True) -> list:
     """Poses of a CSV file with the spec's pose columns (``poses.csv`` format).
+
+    Parameters
+    ----------
+    path : str or Path
+    parameters : Parameters, optional
+        Geometry used to check that every pose is reachable (default: stated).
+    check_reach : bool
+        Run the inverse kinematics on every pose.
 
     Raises
     ------
     DataFormatError
-        Missing or extra columns, empty or non-finite values, duplicated pose ids;
-        the message names the file, the row and the column.
+        Missing or extra columns, empty or non-finite values, duplicated pose ids,
+        a foot off the wall or out of reach; the message names the file, the row,
+        the column and, for an unreachable pose, the pose and the limb.
     """
     table = read_table(path, POSE_COLUMNS)
     if len(table) == 0:
@@ -285,12 +294,18 @@ def read_poses(path) -> list:
             if abs(vals[f"foot{limb}_z"]) > WALL_TOLERANCE:
                 raise table.error(i, f"foot{limb}_z", f"pose {name}, limb {limb}: foot is not on the wall "
                                   f"plane z = 0 (z = {vals[f'foot{limb}_z']!r})")
-        poses.append(Pose(
+        pose = Pose(
             name,
             (vals["x"], vals["y"], vals["z"]),
             (vals["roll_deg"], vals["pitch_deg"], vals["yaw_deg"]),
             tuple((vals[f"foot{i}_x"], vals[f"foot{i}_y"], vals[f"foot{i}_z"]) for i in LIMBS),
-        ))
+        )
+        if check_reach:
+            try:
+                inverse_kinematics(pose, parameters)
+            except PoseError as exc:
+                raise table.error(i, f"foot{exc.limb}_x" if exc.limb else None, str(exc)) from None
+        poses.append(pose)
     return poses
 
 

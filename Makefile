@@ -1,0 +1,53 @@
+# srrr-pin: two commands set everything up on a fresh machine.
+#   make demo   create .venv, install srrr-pin, run the main job on bundled data
+#   make test   install the test needs (Debian packages too, when root) and run the suite
+
+PYTHON ?= python3
+VENV   ?= .venv
+BIN     = $(VENV)/bin
+DEB_PACKAGES = libblas3 liblapack3 chromium
+OUT    ?= out
+
+.PHONY: demo test install install-test system-deps lint bench clean
+
+$(BIN)/python:
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install -q --upgrade pip
+
+install: $(BIN)/python
+	$(BIN)/pip install -q -e .
+
+install-test: install system-deps
+	$(BIN)/pip install -q -e '.[test]'
+
+# Debian packages: OpenSeesPy needs BLAS/LAPACK; the browser test needs chromium.
+system-deps:
+	@missing=""; for p in $(DEB_PACKAGES); do dpkg -s $$p >/dev/null 2>&1 || missing="$$missing $$p"; done; \
+	if [ -z "$$missing" ]; then exit 0; fi; \
+	if [ "$$(id -u)" = 0 ]; then \
+		echo "installing Debian packages:$$missing"; \
+		DEBIAN_FRONTEND=noninteractive apt-get install -y -q $$missing >/dev/null 2>&1 || \
+		{ apt-get update -q >/dev/null && DEBIAN_FRONTEND=noninteractive apt-get install -y -q $$missing >/dev/null; }; \
+	else \
+		echo "missing Debian packages:$$missing"; \
+		echo "install them with: sudo apt-get install -y$$missing"; exit 1; \
+	fi
+
+demo: install
+	mkdir -p $(OUT)
+	$(BIN)/srrr-pin modes --pose paper1
+	$(BIN)/srrr-pin modes --pose paper2
+	$(BIN)/srrr-pin modes --poses srrr_pin/data/demo_poses.csv --out $(OUT)/demo_freqs.csv
+
+test: install-test
+	$(BIN)/ruff check srrr_pin tests bench
+	$(BIN)/python -m pytest -n 2
+
+lint: install-test
+	$(BIN)/ruff check srrr_pin tests bench
+
+bench: install-test
+	$(BIN)/python bench/run.py
+
+clean:
+	rm -rf $(VENV) $(OUT) .pytest_cache .ruff_cache *.egg-info

@@ -1,0 +1,156 @@
+"""Command line: ``srrr-pin urdf|modes|paper ...`` (``srrr-pin COMMAND --help``)."""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import sys
+from pathlib import Path
+
+from .errors import SrrrPinError
+
+
+def _add_model_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--elements", type=int, default=None, metavar="T",
+                   help="Timoshenko elements per rod (default 10, or the model file's elements_per_rod)")
+    p.add_argument("--mass", choices=("consistent", "paper"), default=None,
+                   help="element mass matrix: consistent Timoshenko with rotary inertia (default) "
+                        "or the paper's Eqs. 11-13")
+    p.add_argument("--model", type=Path, default=None, metavar="FILE.json",
+                   help="model file: parameters, elements_per_rod, effects")
+
+
+def model_from_args(args):
+    """The model selected by ``--model``, ``--elements`` and ``--mass``."""
+    from .model import build_model, load_model
+
+    if args.model is not None:
+        return load_model(args.model, args.elements, args.mass)
+    return build_model(elements_per_rod=10 if args.elements is None else args.elements,
+                       mass=args.mass or "consistent")
+
+
+def poses_from_args(args, model) -> list:
+    from .kinematics import named_pose, read_poses
+
+    if args.poses is not None:
+        return read_poses(args.poses, model.parameters)
+    return [named_pose(args.pose, model.parameters)]
+
+
+def predict(model, poses, n_modes: int, progress: bool = False) -> list:
+    """Frequencies of ``model`` at each pose: list of ``{"pose", "dof", "freq_hz"}``."""
+    from .modal import compute_modes
+    from .model import set_pose
+
+    data = model.createData()
+    out = []
+    iterator = poses
+    if progress and len(poses) > 1:
+        from tqdm import tqdm
+
+        iterator = tqdm(poses, desc="poses", unit="pose", file=sys.stderr)
+    for pose in iterator:
+        set_pose(model, data, pose)
+        f, _ = compute_modes(model, data, n_modes)
+        out.append({"pose": pose.name, "dof": model.n_dof, "freq_hz": [float(x) for x in f]})
+    return out
+
+
+def write_frequency_csv(path, results) -> None:
+    """``pose,mode,freq_hz`` rows."""
+    with open(path, "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["pose", "mode", "freq_hz"])
+        for r in results:
+            for k, f in enumerate(r["freq_hz"], start=1):
+                w.writerow([r["pose"], k, repr(f)])
+
+
+def cmd_urdf(args) -> int:
+    from .model import load_model
+    from .parameters import Parameters
+    from .urdf import urdf_string, write_urdf
+
+    params = load_model(args.model).parameters if args.model else Parameters()
+    if args.out is None:
+        sys.stdout.write(urdf_string(params))
+    else:
+        write_urdf(args.out, params)
+        print(f"wrote {args.out}", file=sys.stderr)
+    return 0
+
+
+def cmd_modes(args) -> int:
+    model = model_from_args(args)
+    if args.modes < 1 or args.modes > model.n_dof:
+        raise SrrrPinError(f"--modes must lie in 1..{model.n_dof}, got {args.modes}")
+    poses = poses_from_args(args, model)
+    results = predict(model, poses, args.modes, progress=not args.json)
+    if args.out is not None:
+        write_frequency_csv(args.out, results)
+        print(f"wrote {args.out}", file=sys.stderr)
+    if args.json:
+        print(json.dumps({"poses": results}))
+    else:
+        head = f"{'pose':>12s} {'dof':>5s}" + "".join(f"{'f' + str(k + 1) + ' (Hz)':>11s}" for k in range(args.modes))
+        print(head)
+        for r in results:
+            print(f"{r['pose']:>12s} {r['dof']:5d}" + "".join(f"{f:11.3f}" for f in r["freq_hz"]))
+    return 0
+
+
+def cmd_paper(args) -> int:
+    from .paper import format_table2, table2
+
+    rows = table2(opensees=not args.no_opensees)
+    print("Table 2 of Wang et al. (2025) side by side with srrr-pin (stated parameters).")
+    print(format_table2(rows))
+    if args.investigate:
+        from .paper import investigate
+
+        print()
+        print(investigate())
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="srrr-pin", description=__doc__.split("\n")[0])
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    p = sub.add_parser("urdf", help="write the generated 4SRRR URDF")
+    p.add_argument("--out", type=Path, default=None, help="output file (default: stdout)")
+    p.add_argument("--model", type=Path, default=None, help="model file whose parameters to use")
+    p.set_defaults(func=cmd_urdf)
+
+    p = sub.add_parser("modes", help="natural frequencies at poses")
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--pose", choices=("paper1", "paper2"), default="paper1", help="named pose (default paper1)")
+    g.add_argument("--poses", type=Path, default=None, metavar="FILE.csv", help="pose file (poses.csv columns)")
+    p.add_argument("--modes", type=int, default=6, metavar="N", help="number of modes (default 6)")
+    _add_model_options(p)
+    p.add_argument("--out", type=Path, default=None, metavar="FILE.csv", help="write pose,mode,freq_hz")
+    p.add_argument("--json", action="store_true", help="print JSON instead of a table")
+    p.set_defaults(func=cmd_modes)
+
+    p = sub.add_parser("paper", help="the paper's Table 2 side by side with ours and OpenSeesPy")
+    p.add_argument("--no-opensees", action="store_true", help="skip the OpenSeesPy column")
+    p.add_argument("--investigate", action="store_true",
+                   help="also score alternative readings of the paper's inputs against its Ansys column")
+    p.set_defaults(func=cmd_paper)
+    return parser
+
+
+def main(argv=None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return args.func(args)
+    except SrrrPinError as exc:
+        print(f"srrr-pin: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

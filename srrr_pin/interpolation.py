@@ -1,0 +1,86 @@
+"""Mode shapes at any point: along the rods through the beam shape functions, on the rigid platform.
+
+These are what a sensor sees (calibration), what the animation draws, and what
+is compared with another FE code's nodal shapes.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .assembly import rod_row_offsets
+from .beam import shape_matrix
+from .parameters import ROD_NAMES
+
+
+def rod_displacements(model, data, vectors, limb: int, rod: str, s) -> np.ndarray:
+    """Displacements and rotations along a rod for coordinate vectors.
+
+    Parameters
+    ----------
+    model : Model
+    data : Data
+        With a pose set and ``data.rod_gamma`` assembled.
+    vectors : ndarray, shape (n,) or (n, k)
+        Coordinate vectors (e.g. ``data.modes``).
+    limb : int
+    rod : {'AB', 'BC', 'CD'}
+    s : array_like, shape (p,)
+        Positions along the rod in [0, 1] from its first-named joint.
+
+    Returns
+    -------
+    ndarray, shape (p, 6, k)
+        ``(d_x, d_y, d_z, r_x, r_y, r_z)`` in world axes (m, rad per unit coordinate).
+    """
+    X = np.asarray(vectors, dtype=float)
+    if X.ndim == 1:
+        X = X[:, None]
+    s = np.atleast_1d(np.asarray(s, dtype=float))
+    if np.any((s < 0) | (s > 1)) or not np.all(np.isfinite(s)):
+        raise ValueError(f"positions along the rod must lie in [0, 1], got {s}")
+    if data.rod_gamma is None:
+        from .assembly import assemble
+
+        assemble(model, data)
+    r = model.rods[(limb, rod)]
+    base = rod_row_offsets(model)[(limb, rod)]
+    nodal = data.rod_gamma[base:base + 6 * len(r.nodes_s)] @ X  # (6 nodes, k), world axes
+    frame = data.geometry.rod_frames[limb - 1, ROD_NAMES.index(rod)]
+    nn = len(r.nodes_s)
+    local = np.einsum("ji,njk->nik", frame, nodal.reshape(nn, 2, 3, -1).reshape(nn * 2, 3, -1))
+    local = local.reshape(nn * 6, -1)
+    element = np.clip(np.searchsorted(r.nodes_s, s, side="right") - 1, 0, len(r.sections) - 1)
+    out = np.zeros((s.size, 6, X.shape[1]))
+    for e in np.unique(element):
+        pick = element == e
+        s0, s1 = r.nodes_s[e], r.nodes_s[e + 1]
+        xi = (s[pick] - s0) / (s1 - s0)
+        N = shape_matrix(xi, (s1 - s0) * r.length, r.sections[e])  # (q, 6, 12)
+        u_local = np.einsum("qij,jk->qik", N, local[6 * e:6 * e + 12])
+        out[pick, :3] = np.einsum("ab,qbk->qak", frame, u_local[:, :3])
+        out[pick, 3:] = np.einsum("ab,qbk->qak", frame, u_local[:, 3:])
+    return out
+
+
+def platform_displacements(model, data, vectors, points_uvw) -> np.ndarray:
+    """Displacements of points fixed to the rigid platform.
+
+    Parameters
+    ----------
+    vectors : ndarray, shape (n,) or (n, k)
+    points_uvw : array_like, shape (p, 3)
+        Positions in the platform frame (m).
+
+    Returns
+    -------
+    ndarray, shape (p, 3, k)
+        World-axis displacements (m per unit coordinate).
+    """
+    X = np.asarray(vectors, dtype=float)
+    if X.ndim == 1:
+        X = X[:, None]
+    o = model.layout.o
+    d, rot = X[o:o + 3], X[o + 3:o + 6]  # (3, k)
+    arms = np.atleast_2d(np.asarray(points_uvw, dtype=float)) @ data.geometry.rotation.T  # world p - o
+    return d[None] + np.cross(rot.T[None, :, :], arms[:, None, :]).transpose(0, 2, 1)

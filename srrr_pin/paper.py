@@ -76,9 +76,9 @@ def table2(elements=ELEMENTS, masses=("consistent", "paper"), opensees: bool = T
         ``vs_reference_pct`` (ours vs the paper's theory at the same t; OpenSeesPy
         vs ours, consistent mass, at the same t).
     """
-    from .model import build_model, set_pose
-    from .modal import compute_modes
     from .kinematics import named_pose
+    from .modal import compute_modes
+    from .model import build_model, set_pose
 
     rows = []
     for pose_name in POSES:
@@ -157,17 +157,19 @@ def readings():
     from .parameters import Parameters
 
     p = Parameters()
+
+    def platform_times(x):
+        return replace(p, platform_mass=x * p.platform_mass, platform_inertia=tuple(x * v for v in p.platform_inertia))
+
     return [
         ("stated parameters", p, ()),
         ("solid rods (d = 0)", replace(p, rod_inner_diameter=0.0), ()),
-        ("d/D read as radii (D = 0.140, d = 0.108)", replace(p, rod_outer_diameter=0.140, rod_inner_diameter=0.108), ()),
+        ("d/D read as radii (D = 0.140, d = 0.108)",
+         replace(p, rod_outer_diameter=0.140, rod_inner_diameter=0.108), ()),
         ("steel rods (7850 kg/m^3)", replace(p, density=7850.0), ()),
         ("aluminium 2700 kg/m^3", replace(p, density=2700.0), ()),
-        ("platform mass and inertia x 2", replace(p, platform_mass=2 * p.platform_mass,
-                                                  platform_inertia=tuple(2 * x for x in p.platform_inertia)), ()),
-        ("platform mass x 4 (Eq. 44 sum over j = 1..4)", replace(p, platform_mass=4 * p.platform_mass,
-                                                                 platform_inertia=tuple(4 * x for x in p.platform_inertia)),
-         ()),
+        ("platform mass and inertia x 2", platform_times(2.0), ()),
+        ("platform mass x 4 (Eq. 44 sum over j = 1..4)", platform_times(4.0), ()),
     ]
 
 
@@ -182,8 +184,8 @@ def one_parameter_fits():
     return [
         ("E factor", lambda x: (replace(p, E=p.E * x), ()), (0.2, 2.0), ""),
         ("rod density factor", lambda x: (replace(p, density=p.density * x), ()), (0.5, 5.0), ""),
-        ("platform mass+inertia factor", lambda x: (replace(p, platform_mass=p.platform_mass * x,
-                                                            platform_inertia=tuple(v * x for v in p.platform_inertia)), ()),
+        ("platform mass+inertia factor", lambda x: (replace(
+            p, platform_mass=p.platform_mass * x, platform_inertia=tuple(v * x for v in p.platform_inertia)), ()),
          (0.5, 5.0), ""),
         ("mass at each joint A (kg)", lambda x: (p, (JointMass("A", x),)), (0.0, 10.0), "kg"),
         ("mass at each joint B (kg)", lambda x: (p, (JointMass("B", x),)), (0.0, 10.0), "kg"),
@@ -203,7 +205,7 @@ def investigate(elements: int = 3) -> str:
     from scipy.optimize import minimize_scalar
 
     target = _ansys_vector()
-    out = ["Readings of the paper's inputs vs its Ansys column (12 values), t = %d" % elements,
+    out = [f"Readings of the paper's inputs vs its Ansys column (12 values), t = {elements}",
            f"{'reading':50s} {'rms %':>7s} {'max %':>7s}  f1 paper1, f1 paper2 (Hz)"]
     for label, params, effects in readings():
         f = _frequencies(params, effects, elements)

@@ -2,15 +2,23 @@
 
 import numpy as np
 import pytest
+from conftest import sample_poses
 
 from srrr_pin import (
-    FootCompliance, JointCompliance, JointMass, Material, Payload, Pose, RodStiffness, build_model, compute_modes,
-    named_pose, set_pose,
+    FootCompliance,
+    JointCompliance,
+    JointMass,
+    Material,
+    Payload,
+    Pose,
+    RodStiffness,
+    build_model,
+    compute_modes,
+    named_pose,
+    set_pose,
 )
 from srrr_pin.fe_reference import reference_modes
 from srrr_pin.interpolation import rod_displacements
-
-from conftest import sample_poses
 
 POSES = sample_poses()
 

@@ -5,7 +5,15 @@ import pinocchio as pin
 import pytest
 
 from srrr_pin import (
-    FootCompliance, JointCompliance, Payload, Pose, assemble, build_model, compute_modes, named_pose, set_pose,
+    FootCompliance,
+    JointCompliance,
+    Payload,
+    Pose,
+    assemble,
+    build_model,
+    compute_modes,
+    named_pose,
+    set_pose,
 )
 from srrr_pin.coordinates import rigid_motions
 from srrr_pin.kinematics import LimbGeometry
@@ -42,7 +50,8 @@ def test_coordinates_follow_eq_29_order():
 
 
 def test_effect_coordinates_are_appended_after_x_o():
-    model = build_model(elements_per_rod=2, effects=[JointCompliance("B", 1e5, limb=2), FootCompliance(1e7, 1e6, limb=4)])
+    effects = [JointCompliance("B", 1e5, limb=2), FootCompliance(1e7, 1e6, limb=4)]
+    model = build_model(elements_per_rod=2, effects=effects)
     assert model.n_dof == 72 * 2 - 6 + 1 + 3
     assert model.layout.labels[-4:] == ("limb2.B.phi", "limb4.foot.ux", "limb4.foot.uy", "limb4.foot.uz")
 
@@ -127,7 +136,8 @@ def test_yawing_robot_and_feet_about_the_wall_normal_changes_nothing(model10):
     Rz = np.array([[np.cos(yaw), -np.sin(yaw), 0], [np.sin(yaw), np.cos(yaw), 0], [0, 0, 1.0]])
     R = Rz @ base.rotation
     rpy = np.degrees(pin.rpy.matrixToRpy(R))
-    turned = Pose("q", tuple(Rz @ np.array(base.position)), tuple(rpy), tuple(tuple(Rz @ np.array(f)) for f in base.feet))
+    feet = tuple(tuple(Rz @ np.array(f)) for f in base.feet)
+    turned = Pose("q", tuple(Rz @ np.array(base.position)), tuple(rpy), feet)
     data = model10.createData()
     set_pose(model10, data, base)
     f0, _ = compute_modes(model10, data, 8)

@@ -80,7 +80,8 @@ def test_conflicting_effects_are_errors():
     with pytest.raises(ModelFileError, match="joint_compliance given twice for 2 B"):
         build_model(effects=[JointCompliance("B", 1e5), JointCompliance("B", 2e5, limb=2)])
     with pytest.raises(ModelFileError, match="overlaps"):
-        build_model(effects=[RodStiffness("BC", 0.5, span=(0.0, 0.5)), RodStiffness("BC", 0.7, limb=1, span=(0.4, 1.0))])
+        build_model(effects=[RodStiffness("BC", 0.5, span=(0.0, 0.5)),
+                             RodStiffness("BC", 0.7, limb=1, span=(0.4, 1.0))])
     # different joints or disjoint spans are fine
     build_model(elements_per_rod=1, effects=[JointMass("B", 0.1), JointMass("C", 0.1),
                                              RodStiffness("BC", 0.5, span=(0.0, 0.5)),

@@ -85,7 +85,7 @@ def _zero_length(ops, tag, n1, n2, axis, stiff):
 
 
 def opensees_modes(geometry, nodes_s: dict, parameters: Parameters | None = None, effects=(),
-                   n_modes: int = 6, solver: str = "-genBandArpack") -> ReferenceResult:
+                   n_modes: int = 6, solver: str = "-genBandArpack", shapes: bool = True) -> ReferenceResult:
     """Natural frequencies (and nodal mode shapes) from an OpenSeesPy model of the robot.
 
     Parameters
@@ -102,6 +102,8 @@ def opensees_modes(geometry, nodes_s: dict, parameters: Parameters | None = None
         ``n_modes + margin`` modes so that a repeated pair is never cut; OpenSees'
         ``-fullGenLapack`` (a non-symmetric QZ) returns a spurious complex pair on
         this model and is not recommended.
+    shapes : bool
+        Read the nodal mode shapes back (costs more than the solution itself).
     """
     import openseespy.opensees as ops
 
@@ -215,15 +217,18 @@ def opensees_modes(geometry, nodes_s: dict, parameters: Parameters | None = None
     eig = np.array(ops.eigen(solver, asked))
     order = np.argsort(eig)[:n_modes]
     freq = np.sqrt(np.clip(eig[order], 0, None)) / (2 * np.pi)
-    shapes = {t: np.array([ops.nodeEigenvector(t, int(m) + 1) for m in order]) for t in set(node_tags.values())}
+    shapes_out = {}
+    if shapes:
+        shapes_out = {t: np.array([ops.nodeEigenvector(t, int(m) + 1) for m in order]) for t in set(node_tags.values())}
     ops.wipe()
-    return ReferenceResult(freq, node_tags, shapes)
+    return ReferenceResult(freq, node_tags, shapes_out)
 
 
-def reference_modes(model, data, n_modes: int = 6, solver: str = "-genBandArpack") -> ReferenceResult:
+def reference_modes(model, data, n_modes: int = 6, solver: str = "-genBandArpack",
+                    shapes: bool = True) -> ReferenceResult:
     """:func:`opensees_modes` for the pose set in ``data`` and ``model``'s parameters and effects."""
     if model.mass != "consistent":
         raise ValueError("the OpenSees reference uses the consistent Timoshenko mass; "
                          "build the model with mass='consistent'")
     return opensees_modes(data.geometry, {k: r.nodes_s for k, r in model.rods.items()}, model.parameters,
-                          model.effects, n_modes, solver)
+                          model.effects, n_modes, solver, shapes)

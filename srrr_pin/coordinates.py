@@ -192,15 +192,19 @@ def rigid_rows(o_index: int, offset) -> tuple:
 
 def point_map(layout: CoordinateLayout, origin, point, rows_wanted=6) -> sp.csr_matrix:
     """Gamma of a point rigidly fixed to the platform: shape (rows_wanted, n)."""
-    r, c, v = rigid_rows(layout.o, np.asarray(point, dtype=float) - np.asarray(origin, dtype=float))
-    keep = [k for k, row in enumerate(r) if row < rows_wanted]
-    return sp.csr_matrix(([v[k] for k in keep], ([r[k] for k in keep], [c[k] for k in keep])),
-                         shape=(rows_wanted, layout.n))
+    G = np.zeros((6, 6))
+    r, c, v = rigid_rows(0, np.asarray(point, dtype=float) - np.asarray(origin, dtype=float))
+    G[r, c] = v
+    G = G[:rows_wanted]
+    indptr = np.arange(0, 6 * rows_wanted + 1, 6)
+    indices = np.tile(np.arange(layout.o, layout.o + 6), rows_wanted)
+    return sp.csr_matrix((G.ravel(), indices, indptr), shape=(rows_wanted, layout.n))
 
 
 def selector(layout: CoordinateLayout, start: int, count: int) -> sp.csr_matrix:
     """Rows picking coordinates ``start .. start + count - 1``: shape (count, n)."""
-    return sp.csr_matrix((np.ones(count), (np.arange(count), np.arange(start, start + count))),
+    # (data, indices, indptr) form: much cheaper than a COO build for these tiny maps
+    return sp.csr_matrix((np.ones(count), np.arange(start, start + count), np.arange(count + 1)),
                          shape=(count, layout.n))
 
 

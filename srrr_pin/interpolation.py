@@ -84,3 +84,37 @@ def platform_displacements(model, data, vectors, points_uvw) -> np.ndarray:
     d, rot = X[o:o + 3], X[o + 3:o + 6]  # (3, k)
     arms = np.atleast_2d(np.asarray(points_uvw, dtype=float)) @ data.geometry.rotation.T  # world p - o
     return d[None] + np.cross(rot.T[None, :, :], arms[:, None, :]).transpose(0, 2, 1)
+
+
+def sensor_matrix(model, data, sensors) -> np.ndarray:
+    """Linear map from coordinates to sensor displacements.
+
+    Rod sensors go through the beam shape functions at their s, platform sensors
+    through the rigid platform motion.
+
+    Parameters
+    ----------
+    sensors : sequence of Sensor
+        (:class:`srrr_pin.measured.Sensor`).
+
+    Returns
+    -------
+    ndarray, shape (3 * n_sensors, n)
+        Rows: sensor 1 (dx, dy, dz), sensor 2, ... in world axes.
+    """
+    n = model.layout.n
+    out = np.zeros((3 * len(sensors), n))
+    eye = None
+    for k, s in enumerate(sensors):
+        if s.body == "platform":
+            o = model.layout.o
+            arm = data.geometry.rotation @ np.asarray(s.uvw, dtype=float)
+            out[3 * k:3 * k + 3, o:o + 3] = np.eye(3)
+            # d = d_o + r_o x arm = d_o - [arm x] r_o
+            x, y, z = arm
+            out[3 * k:3 * k + 3, o + 3:o + 6] = -np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+        else:
+            if eye is None:
+                eye = np.eye(n)
+            out[3 * k:3 * k + 3] = rod_displacements(model, data, eye, s.limb, s.rod, [s.s])[0, :3]
+    return out

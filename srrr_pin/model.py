@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import json
 from dataclasses import dataclass
+from functools import cached_property, lru_cache
 from pathlib import Path
 
 import numpy as np
@@ -27,6 +28,7 @@ import numpy as np
 from .beam import MASS_KINDS, Section, rod_matrices
 from .coordinates import ROD_ORDER, build_layout
 from .effects import (
+    RodStiffness,
     compliant_feet,
     compliant_joints,
     effect_from_dict,
@@ -100,6 +102,11 @@ class Model:
     rods: dict
     layout: object
 
+    @cached_property
+    def gamma_key(self) -> tuple:
+        """What the map Gamma depends on besides the pose: the coordinate labels and the rod nodes."""
+        return (self.layout.labels, tuple(tuple(r.nodes_s) for r in self.rods.values()))
+
     @property
     def n_dof(self) -> int:
         """Number of independent coordinates (72 t - 6 for the nominal model)."""
@@ -142,6 +149,7 @@ class Data:
         self.q = None
         self.geometry = None
         self.rod_gamma = None
+        self.rod_gamma_key = None
         self.K = None
         self.M = None
         self.freq_hz = None
@@ -168,6 +176,18 @@ def _sections(p: Parameters, factors: np.ndarray, e_factor: float, rho_factor: f
     return tuple(out)
 
 
+@lru_cache(maxsize=4096)
+def _rod_model(p: Parameters, limb: int, rod: str, t: int, mass: str, rod_effects: tuple, material: tuple) -> RodModel:
+    """One rod's discretisation and matrices; cached, since calibration rebuilds models often."""
+    s = rod_nodes(t, rod_breakpoints(rod_effects, limb, rod))
+    sections = _sections(p, element_factors(rod_effects, limb, rod, s), *material)
+    length = p.rod_length(rod)
+    K, M = rod_matrices(s, length, sections, mass)
+    for a in (s, K, M):
+        a.setflags(write=False)
+    return RodModel(limb, rod, length, s, sections, K, M)
+
+
 def build_model(parameters: Parameters | None = None, effects=(), elements_per_rod: int = 10,
                 mass: str = "consistent") -> Model:
     """Build a :class:`Model`.
@@ -190,14 +210,11 @@ def build_model(parameters: Parameters | None = None, effects=(), elements_per_r
     if mass not in MASS_KINDS:
         raise ModelFileError(f"unknown mass matrix {mass!r}; choose from {sorted(MASS_KINDS)}")
     effects = validate_effects(effects)
-    e_factor, rho_factor = material_factors(effects)
+    material = material_factors(effects)
     rods = {}
     for limb, rod in ROD_ORDER:
-        s = rod_nodes(int(elements_per_rod), rod_breakpoints(effects, limb, rod))
-        sections = _sections(p, element_factors(effects, limb, rod, s), e_factor, rho_factor)
-        length = p.rod_length(rod)
-        K, M = rod_matrices(s, length, sections, mass)
-        rods[(limb, rod)] = RodModel(limb, rod, length, s, sections, K, M)
+        rod_effects = tuple(e for e in effects if isinstance(e, RodStiffness) and limb in e.limbs() and rod in e.rods())
+        rods[(limb, rod)] = _rod_model(p, limb, rod, int(elements_per_rod), mass, rod_effects, material)
     layout = build_layout({k: r.nodes_s for k, r in rods.items()}, compliant_joints(effects), compliant_feet(effects))
     return Model(p, effects, int(elements_per_rod), mass, build_pinocchio_model(p), rods, layout)
 

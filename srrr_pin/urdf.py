@@ -21,6 +21,7 @@ the B/C joint axis, and z = w when theta_2 = theta_3 = 0.
 from __future__ import annotations
 
 import math
+from functools import lru_cache
 from pathlib import Path
 from xml.sax.saxutils import quoteattr
 
@@ -121,12 +122,14 @@ def write_urdf(path: str | Path, parameters: Parameters | None = None) -> Path:
     return path
 
 
+@lru_cache(maxsize=32)
 def build_pinocchio_model(parameters: Parameters | None = None):
     """Pinocchio model of the URDF with a free-flyer root joint for the platform.
 
     The free flyer's configuration is (x, y, z of o, quaternion x, y, z, w), its
-    velocity (v, omega) of the platform in platform axes.
+    velocity (v, omega) of the platform in platform axes.  Models are cached per
+    parameters (a ``pinocchio.Model`` is a description: treat it as read-only).
     """
     import pinocchio as pin
 
-    return pin.buildModelFromXML(urdf_string(parameters), pin.JointModelFreeFlyer())
+    return pin.buildModelFromXML(urdf_string(parameters or Parameters()), pin.JointModelFreeFlyer())

@@ -1,4 +1,4 @@
-"""Command line: ``srrr-pin urdf|modes|paper ...`` (``srrr-pin COMMAND --help``)."""
+"""Command line: ``srrr-pin urdf|modes|paper|animate ...`` (``srrr-pin COMMAND --help``)."""
 
 from __future__ import annotations
 
@@ -115,6 +115,48 @@ def cmd_paper(args) -> int:
     return 0
 
 
+def cmd_animate(args) -> int:
+    from . import visualization as viz
+    from .kinematics import named_pose
+    from .model import set_pose
+
+    if args.out is None and not args.serve:
+        raise SrrrPinError("animate: give --out FILE.html (a static page) or --serve (a live meshcat server)")
+    if args.out is not None and not args.out.parent.is_dir():
+        raise SrrrPinError(f"--out {args.out}: directory {args.out.parent} does not exist")
+    try:
+        scale = viz.check_scale(args.scale)
+    except SrrrPinError as exc:
+        raise SrrrPinError(f"--scale: {exc}") from None
+    model = model_from_args(args)
+    try:
+        modes = viz.check_mode_numbers(args.mode, model.n_dof)
+    except SrrrPinError as exc:
+        raise SrrrPinError(f"--mode: {exc}") from None
+    data = model.createData()
+    set_pose(model, data, named_pose(args.pose, model.parameters))
+    if args.serve:
+        viz.serve(model, data, modes, scale, zmq_url=args.zmq_url, out=args.out)
+        return 0
+    viz.write_animation(args.out, model, data, modes, scale)
+    freqs = ", ".join(f"{data.freq_hz[k - 1]:.3f}" for k in modes)
+    print(f"wrote {args.out} (pose {args.pose}, mode {' '.join(map(str, modes))}: {freqs} Hz)", file=sys.stderr)
+    return 0
+
+
+ANIMATE_HELP = """\
+Animate mode shapes with meshcat.  Each rod is drawn deformed along its length
+(beam shape functions), the platform moves rigidly, the feet stay fixed; the
+undeformed URDF robot is drawn translucent.  The largest displacement is 10 % of
+the robot's size times --scale; every mode is drawn with a 2 s period.
+
+Several --mode numbers go into ONE page: the first is visible, switch with the
+visibility boxes under Open Controls > Scene > meshcat > modes.  The page's URL
+fragment also selects: page.html#mode=2 shows mode 2 only, #t=0.5 stops at 0.5 s
+(#mode=2&t=0.5 both).  The page is self-contained (no server, no network).
+"""
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="srrr-pin", description=__doc__.split("\n")[0])
     sub = parser.add_subparsers(dest="command", required=True)
@@ -139,6 +181,21 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--investigate", action="store_true",
                    help="also score alternative readings of the paper's inputs against its Ansys column")
     p.set_defaults(func=cmd_paper)
+
+    p = sub.add_parser("animate", help="mode-shape animation: a self-contained HTML page or a live meshcat server",
+                       description=ANIMATE_HELP, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--pose", choices=("paper1", "paper2"), default="paper1", help="named pose (default paper1)")
+    p.add_argument("--mode", type=int, nargs="+", default=[1], metavar="K",
+                   help="mode number(s), 1-based in ascending frequency (default 1); several go into one page")
+    p.add_argument("--out", type=Path, default=None, metavar="FILE.html", help="write the static page")
+    p.add_argument("--scale", type=float, default=1.0, metavar="S",
+                   help="factor on the default amplitude (largest displacement = 10 %% of the robot's size)")
+    p.add_argument("--serve", action="store_true",
+                   help="show it live in a meshcat server until Ctrl-C (prints the URL to open)")
+    p.add_argument("--zmq-url", default=None, metavar="URL",
+                   help="with --serve: an already running meshcat-server (default: start one)")
+    _add_model_options(p)
+    p.set_defaults(func=cmd_animate)
     return parser
 
 

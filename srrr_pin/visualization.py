@@ -668,18 +668,33 @@ def find_chromium() -> str:
                        "or set SRRR_PIN_CHROMIUM")
 
 
-def render_png(url: str, png, width: int = 800, height: int = 600, budget_ms: int = 4000,
-               timeout_s: float = 120.0) -> Path:
-    """Screenshot of a page in headless chromium (no network; software WebGL).
+def render_png(url: str, png, width: int = 800, height: int = 600, budget_ms: int = 1000,
+               timeout_s: float = 90.0) -> Path:
+    """Screenshot of a page in headless chromium (no network but 127.0.0.1; software WebGL).
 
     Parameters
     ----------
     url : str
-        ``file://`` URL (or a local path) of the page, with its fragment (``#t=0.5``).
+        ``file://`` or ``http://127.0.0.1`` URL, or a local path, of the page, with
+        its fragment (``#t=0.5``, ``#mode=2``).
     png : path
         Output image.
+    width, height : int
+        Window size (pixels).
     budget_ms : int
         Virtual time the page runs before the screenshot (ms).
+
+    Raises
+    ------
+    RuntimeError
+        chromium failed.
+
+    Notes
+    -----
+    A page applies its fragment once all its meshes are loaded (its body then
+    carries ``data-srrr-ready="1"``); a budget of 1000 ms is plenty for the
+    pages written here.  (chromium's ``--dump-dom`` would show that attribute,
+    but together with ``--screenshot`` it can hang when the budget is short.)
     """
     png = Path(png)
     if "://" not in url:

@@ -1,4 +1,4 @@
-"""Command line: ``srrr-pin urdf|modes|paper|animate ...`` (``srrr-pin COMMAND --help``)."""
+"""Command line: ``srrr-pin urdf|modes|paper|animate|mac ...`` (``srrr-pin COMMAND --help``)."""
 
 from __future__ import annotations
 
@@ -144,6 +144,30 @@ def cmd_animate(args) -> int:
     return 0
 
 
+def cmd_mac(args) -> int:
+    from .fe_mac import fe_mac, fig7, format_fe_mac
+    from .kinematics import named_pose
+    from .model import set_pose
+
+    if args.out is not None and not args.out.parent.is_dir():
+        raise SrrrPinError(f"--out {args.out}: directory {args.out.parent} does not exist")
+    model = model_from_args(args)
+    if model.mass != "consistent":
+        raise SrrrPinError("--mass: the OpenSees reference uses the consistent mass; leave --mass out")
+    if not 1 <= args.modes <= model.n_dof:
+        raise SrrrPinError(f"--modes must lie in 1..{model.n_dof}, got {args.modes}")
+    results = []
+    for name in dict.fromkeys(args.pose):
+        data = model.createData()
+        set_pose(model, data, named_pose(name, model.parameters))
+        results.append(fe_mac(model, data, args.modes))
+        print(format_fe_mac(results[-1]))
+    if args.out is not None:
+        fig7(results, args.out)
+        print(f"wrote {args.out}", file=sys.stderr)
+    return 0
+
+
 ANIMATE_HELP = """\
 Animate mode shapes with meshcat.  Each rod is drawn deformed along its length
 (beam shape functions), the platform moves rigidly, the feet stay fixed; the
@@ -196,6 +220,17 @@ def build_parser() -> argparse.ArgumentParser:
                    help="with --serve: an already running meshcat-server (default: start one)")
     _add_model_options(p)
     p.set_defaults(func=cmd_animate)
+
+    p = sub.add_parser("mac", help="MAC of our mode shapes against the OpenSeesPy reference (paper Fig. 7)",
+                       description="MAC matrix of our first N modes against the independent OpenSeesPy model "
+                                   "(nodal translations); repeated frequencies are compared as subspaces "
+                                   "(cos^2 of the principal angles), completing a pair cut by N.")
+    p.add_argument("--pose", choices=("paper1", "paper2"), nargs="+", default=["paper1", "paper2"],
+                   help="named pose(s) (default both)")
+    p.add_argument("--modes", type=int, default=6, metavar="N", help="number of modes (default 6)")
+    p.add_argument("--out", type=Path, default=None, metavar="FILE.png", help="write the picture")
+    _add_model_options(p)
+    p.set_defaults(func=cmd_mac)
     return parser
 
 

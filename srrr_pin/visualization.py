@@ -595,6 +595,12 @@ def write_animation(path, model, data, modes, scale: float = 1.0, undeformed: bo
     return path
 
 
+def inline_html(html: str, height: int = 480) -> str:
+    """An ``<iframe srcdoc=...>`` showing a page inline (a notebook cell: ``IPython.display.HTML``)."""
+    quoted = html.replace("&", "&amp;").replace('"', "&quot;")
+    return f'<iframe srcdoc="{quoted}" style="width: 100%; height: {int(height)}px; border: none"></iframe>'
+
+
 def empty_scene_html() -> str:
     """An empty meshcat scene exported the same way as :func:`animation_html` (a reference for tests)."""
     with _LocalServer() as vis:

@@ -40,7 +40,6 @@ import shutil
 import subprocess
 import tempfile
 import time
-import warnings
 from dataclasses import dataclass
 from html import escape
 from pathlib import Path
@@ -366,10 +365,8 @@ def _draw_undeformed(vis, model, data) -> int:
 
     visual_model = pin.buildGeomFromUrdfString(model.pin_model, urdf_string(model.parameters), pin.GeometryType.VISUAL)
     viz = MeshcatVisualizer(model.pin_model, None, visual_model)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", UserWarning)  # meshcat 0.3 has no set_cam_* (we set the camera ourselves)
-        viz.initViewer(viewer=vis)
-        viz.loadViewerModel(rootNodeName="undeformed", visual_color=list(GHOST_RGBA))
+    viz.initViewer(viewer=vis)
+    viz.loadViewerModel(rootNodeName="undeformed", visual_color=list(GHOST_RGBA))
     viz.display(data.q)
     return visual_model.ngeoms
 
@@ -567,9 +564,13 @@ def close_visualizer(vis) -> None:
     window = vis.window
     window.zmq_socket.close(linger=0)
     proc = getattr(window, "server_proc", None)
-    if proc is not None and proc.poll() is None:
-        proc.kill()
-        proc.wait(timeout=10)
+    if proc is not None:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait(timeout=10)
+        for pipe in (proc.stdout, proc.stderr):
+            if pipe is not None:
+                pipe.close()
 
 
 def animation_html(model, data, modes, scale: float = 1.0, undeformed: bool = True) -> str:

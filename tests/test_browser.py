@@ -3,9 +3,10 @@
 Screenshots are compared with numpy.  ``changed`` is the fraction of pixels whose
 largest channel differs by more than 40/255; ``rod_pixels`` the fraction of pixels
 of the rods' orange.  Numbers seen on this machine (800 x 600): robot vs the empty
-scene 0.13, mode 1 at a quarter vs three quarters of its period 0.053, mode 3 vs
-mode 1 0.039, zero crossings t = 0 and t = T/2 exactly 0; rods cover 2 % of the
-robot's picture and 0.0002 % of the empty one.
+scene 0.11, mode 1 at a quarter vs three quarters of its period 0.041, a quarter vs
+t = 0 0.035, mode 3 vs mode 1 0.030, the zero crossings t = 0 and t = T/2 exactly 0;
+rods cover 1.4-1.7 % of the robot's picture and 0.0002 % of the empty one; playing,
+three moments a third of a period apart differ by 0.013-0.036.
 """
 
 import numpy as np
@@ -58,11 +59,11 @@ def test_page_shows_the_robot_and_its_motion(pages, tmp_path):
 
     assert rod_pixels(empty) < 5e-4
     for image in (quarter, three_quarters, zero, mode3):
-        assert rod_pixels(image) > 8e-3  # seen: 1.9-2.4 %
-    assert changed(quarter, empty) > 0.05  # seen: 0.13
-    assert changed(quarter, three_quarters) > 0.02  # the two extremes of the oscillation; seen 0.053
-    assert changed(quarter, zero) > 0.015  # seen: 0.045
-    assert changed(quarter, mode3) > 0.015  # another mode shape; seen: 0.039
+        assert rod_pixels(image) > 8e-3  # seen: 1.4-1.7 %
+    assert changed(quarter, empty) > 0.05  # seen: 0.11
+    assert changed(quarter, three_quarters) > 0.02  # the two extremes of the oscillation; seen 0.041
+    assert changed(quarter, zero) > 0.015  # seen: 0.035
+    assert changed(quarter, mode3) > 0.015  # another mode shape; seen: 0.030
     # both zero crossings show the undeformed robot; seen: 0.  This also proves the fragment was applied
     # (a page still playing would show two random moments)
     assert changed(zero, half) < 1e-3
@@ -76,7 +77,7 @@ def test_page_plays_in_a_loop(pages, tmp_path):
               for i, b in enumerate(budgets)]
     assert all(rod_pixels(a) > 8e-3 for a in images)
     diffs = [changed(images[i], images[j]) for i, j in ((0, 1), (1, 2), (0, 2))]
-    assert max(diffs) > 0.01, diffs  # seen: 0.035-0.051
+    assert max(diffs) > 0.01, diffs  # seen: largest 0.036
 
 
 def test_live_server_page(tmp_path):

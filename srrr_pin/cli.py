@@ -181,6 +181,62 @@ fragment also selects: page.html#mode=2 shows mode 2 only, #t=0.5 stops at 0.5 s
 """
 
 
+def cmd_calibrate(args) -> int:
+    import os
+
+    from .calibration import CALIBRATION_ELEMENTS, calibrate
+    from .calibration_report import write_outputs
+    from .measured import read_measured
+    from .parameters import Parameters
+
+    params = Parameters()
+    if args.model is not None:
+        from .model import load_model
+
+        params = load_model(args.model).parameters
+    measured = read_measured(args.data_dir, params)
+    workers = args.workers if args.workers is not None else min(2, os.cpu_count() or 1)
+    result = calibrate(measured, families=args.families, parameters=params,
+                       elements=args.elements or CALIBRATION_ELEMENTS, max_effects=args.max_effects,
+                       n_folds=args.folds, freq_noise_pct=args.freq_noise, progress=not args.quiet, workers=workers)
+    summary = write_outputs(result, args.out)
+    b, a = summary["cross_validation"]["before"], summary["cross_validation"]["after"]
+    print(f"{result.message}")
+    print(f"families: {summary['families'] or 'none'}; left-out poses: frequency RMS "
+          f"{b['freq_rms_pct']:.3f} % -> {a['freq_rms_pct']:.3f} %; {result.seconds:.1f} s; wrote {args.out}/")
+    return 0
+
+
+def cmd_validate(args) -> int:
+    """Compare a model's predictions with measured frequencies at other poses."""
+    import numpy as np
+
+    from .errors import DataFormatError
+    from .kinematics import read_poses
+    from .measured import read_modes
+    from .model import build_model, load_model
+    from .pairing import pair_modes
+
+    model = load_model(args.model) if args.model else build_model()
+    poses = read_poses(args.poses, model.parameters)
+    measured = read_modes(args.modes, [p.name for p in poses])
+    nominal = build_model(model.parameters, (), model.elements_per_rod, model.mass)
+    rows = {}
+    for label, m in (("nominal", nominal), ("model", model)):
+        errs = []
+        for r in predict(m, poses, min(m.n_dof, max(int(measured[p.name].labels.max()) for p in poses) + 4)):
+            pm = measured[r["pose"]]
+            pr = pair_modes(pm.freq_hz, r["freq_hz"])
+            errs.extend(100 * (np.array(r["freq_hz"])[list(pr.index)] / pm.freq_hz - 1))
+        rows[label] = np.array(errs)
+    if not rows["model"].size:
+        raise DataFormatError("no frequencies to compare", args.modes)
+    for label, e in rows.items():
+        print(f"{label:8s} frequency error on {len(poses)} poses ({e.size} modes): RMS {np.sqrt(np.mean(e**2)):.3f} %, "
+              f"max {np.abs(e).max():.3f} %")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="srrr-pin", description=__doc__.split("\n")[0])
     sub = parser.add_subparsers(dest="command", required=True)
@@ -199,6 +255,31 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", type=Path, default=None, metavar="FILE.csv", help="write pose,mode,freq_hz")
     p.add_argument("--json", action="store_true", help="print JSON instead of a table")
     p.set_defaults(func=cmd_modes)
+
+    p = sub.add_parser("calibrate", help="calibrate against measured modal data; trace the residual to an effect")
+    p.add_argument("data_dir", type=Path, metavar="DATA_DIR", help="folder with poses.csv, modes.csv, sensors.csv "
+                   "and optionally shapes.csv (conventions.md)")
+    p.add_argument("--out", type=Path, required=True, metavar="OUT_DIR",
+                   help="writes model.json, summary.json, report.md, report.html")
+    p.add_argument("--families", nargs="+", default=None, metavar="FAMILY",
+                   help="candidate families (default: all of joint_compliance joint_mass foot_compliance payload "
+                        "rod_stiffness material)")
+    p.add_argument("--elements", type=int, default=None, metavar="T", help="elements per rod (default 2)")
+    p.add_argument("--model", type=Path, default=None, metavar="FILE.json",
+                   help="model file whose parameters are the nominal robot")
+    p.add_argument("--max-effects", type=int, default=3, help="largest combination of effects (default 3)")
+    p.add_argument("--folds", type=int, default=4, help="leave-poses-out cross-validation folds (default 4)")
+    p.add_argument("--freq-noise", type=float, default=None, metavar="PCT",
+                   help="known frequency noise (%%), to judge whether the residual is explained")
+    p.add_argument("--workers", type=int, default=None, help="worker processes (default: up to 2)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_calibrate)
+
+    p = sub.add_parser("validate", help="compare a model's predictions with measured frequencies at other poses")
+    p.add_argument("--model", type=Path, default=None, metavar="FILE.json", help="model file (default: nominal)")
+    p.add_argument("--poses", type=Path, required=True, metavar="POSES.csv")
+    p.add_argument("--modes", type=Path, required=True, metavar="MODES.csv", help="pose,mode,freq_hz")
+    p.set_defaults(func=cmd_validate)
 
     p = sub.add_parser("paper", help="the paper's Table 2 side by side with ours and OpenSeesPy")
     p.add_argument("--no-opensees", action="store_true", help="skip the OpenSeesPy column")

@@ -22,6 +22,7 @@ Gamma_{i,j}, Eqs. 31-42).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 import scipy.sparse as sp
@@ -95,7 +96,7 @@ class CoordinateLayout:
 
 
 def build_layout(nodes_s: dict, compliant_joints=(), compliant_feet=()) -> CoordinateLayout:
-    """Layout for rods with node positions ``nodes_s[(limb, rod)]`` (increasing, 0..1).
+    """Layout for rods with node positions ``nodes_s[(limb, rod)]`` (increasing, 0..1); cached.
 
     Parameters
     ----------
@@ -106,6 +107,13 @@ def build_layout(nodes_s: dict, compliant_joints=(), compliant_feet=()) -> Coord
     compliant_feet : iterable of int
         Limbs whose foot translates on springs: each adds three coordinates.
     """
+    key = tuple(sorted((k, tuple(float(x) for x in v)) for k, v in nodes_s.items()))
+    return _build_layout(key, frozenset(compliant_joints), frozenset(compliant_feet))
+
+
+@lru_cache(maxsize=256)
+def _build_layout(nodes_key, compliant_joints, compliant_feet) -> CoordinateLayout:
+    nodes_s = {k: np.array(v) for k, v in nodes_key}
     compliant_joints = set(compliant_joints)
     compliant_feet = set(compliant_feet)
     labels: list = []

@@ -48,6 +48,7 @@ from .parameters import JOINT_NAMES, LIMBS, ROD_NAMES, Parameters
 PENALTY_TRANSLATION = 1.0e14  # N/m, about 3e4 times the stiffest rod element
 PENALTY_ROTATION = 1.0e12  # N m/rad, about 1e6 times a rod element's bending stiffness
 CARRIER_SCALE = 1.0e-10
+PENALTY_LINK = 1.0e14  # penalty factor of the optional 'Penalty' constraint handler
 PLATFORM_ARM = 0.27  # m, arm of the platform's inertia point masses
 
 
@@ -85,7 +86,9 @@ def _zero_length(ops, tag, n1, n2, axis, stiff):
 
 
 def opensees_modes(geometry, nodes_s: dict, parameters: Parameters | None = None, effects=(),
-                   n_modes: int = 6, solver: str = "-genBandArpack", shapes: bool = True) -> ReferenceResult:
+                   n_modes: int = 6, solver: str = "-genBandArpack", shapes: bool = True,
+                   constraints: str = "Transformation", penalty: float = PENALTY_LINK,
+                   margin: int | None = None, platform_mass: str = "points") -> ReferenceResult:
     """Natural frequencies (and nodal mode shapes) from an OpenSeesPy model of the robot.
 
     Parameters
@@ -104,8 +107,29 @@ def opensees_modes(geometry, nodes_s: dict, parameters: Parameters | None = None
         this model and is not recommended.
     shapes : bool
         Read the nodal mode shapes back (costs more than the solution itself).
+    constraints : {'Transformation', 'Penalty'}
+        OpenSees constraint handler of the rigid platform links.  ``Transformation``
+        (the default, exact) is slow in ``ops.eigen`` on this model (about 110 ms per
+        pose at t = 10); ``Penalty`` with ``penalty`` = 1e14 is about 9x faster in the
+        eigen solution and stays within about 2e-7 of it (see ``bench/run.py``).
+    penalty : float
+        Penalty factor of the ``Penalty`` handler (both SP and MP constraints).
+    margin : int, optional
+        Extra modes asked from ARPACK beyond ``n_modes``; default
+        :func:`srrr_pin.modal.margin_for` (at least 6).  ARPACK's cost grows with the
+        number of modes asked for; 0 is what a user asking for six modes does.
+    platform_mass : {'points', 'nodal'}
+        ``points`` (default): the platform inertia as rigidly linked point masses,
+        exact for any orientation.  ``nodal``: mass and the three principal moments as
+        one nodal mass at o, which OpenSees takes in world axes: exact only when the
+        platform axes are the world axes (untilted, unyawed platform; checked).
     """
     import openseespy.opensees as ops
+
+    if constraints not in ("Transformation", "Penalty"):
+        raise ValueError(f"unknown constraint handler {constraints!r}")
+    if platform_mass not in ("points", "nodal"):
+        raise ValueError(f"unknown platform mass model {platform_mass!r}")
 
     p = parameters or Parameters()
     e_f, rho_f = material_factors(effects)
@@ -133,10 +157,16 @@ def opensees_modes(geometry, nodes_s: dict, parameters: Parameters | None = None
 
     o_tag = node(o)
     node_tags[("o",)] = o_tag
-    # platform inertia: point masses at +-a along u, v, w, and the rest of the mass at o
     Iu, Iv, Iw = p.platform_inertia
+    if platform_mass == "nodal":
+        if np.abs(R - np.eye(3)).max() > 1e-12:
+            raise ValueError("platform_mass='nodal' needs the platform axes along the world axes")
+        ops.mass(o_tag, p.platform_mass, p.platform_mass, p.platform_mass, Iu, Iv, Iw)
+    # platform inertia: point masses at +-a along u, v, w, and the rest of the mass at o
     a = PLATFORM_ARM
     mu = np.array([Iv + Iw - Iu, Iu + Iw - Iv, Iu + Iv - Iw]) / (4 * a * a)
+    if platform_mass == "nodal":
+        mu = np.zeros(3)
     for axis, m in zip(range(3), mu):
         if m > 0:
             for sign in (1.0, -1.0):
@@ -144,7 +174,8 @@ def opensees_modes(geometry, nodes_s: dict, parameters: Parameters | None = None
     m_centre = p.platform_mass - 2 * mu.sum()
     if m_centre < 0:
         raise ValueError("platform inertia too large for the point-mass arm; increase PLATFORM_ARM")
-    ops.mass(o_tag, m_centre, m_centre, m_centre, 0.0, 0.0, 0.0)
+    if platform_mass == "points":
+        ops.mass(o_tag, m_centre, m_centre, m_centre, 0.0, 0.0, 0.0)
 
     compliant = {(limb, e.joint): e.k for e in effects if isinstance(e, JointCompliance) for limb in e.limbs()}
     feet = {limb: e for e in effects if isinstance(e, FootCompliance) for limb in e.limbs()}
@@ -207,13 +238,16 @@ def opensees_modes(geometry, nodes_s: dict, parameters: Parameters | None = None
         if isinstance(e, Payload):
             ops.mass(rigid(o + R @ np.asarray(e.offset)), e.m, e.m, e.m, 0.0, 0.0, 0.0)
 
-    ops.constraints("Transformation")
+    if constraints == "Penalty":
+        ops.constraints("Penalty", penalty, penalty)
+    else:
+        ops.constraints("Transformation")
     ops.numberer("RCM")
     ops.system("BandGeneral")
     ops.algorithm("Linear")
     ops.integrator("LoadControl", 0.0)
     ops.analysis("Static")
-    asked = n_modes + margin_for(n_modes)
+    asked = n_modes + (margin_for(n_modes) if margin is None else margin)
     eig = np.array(ops.eigen(solver, asked))
     order = np.argsort(eig)[:n_modes]
     freq = np.sqrt(np.clip(eig[order], 0, None)) / (2 * np.pi)
@@ -225,10 +259,13 @@ def opensees_modes(geometry, nodes_s: dict, parameters: Parameters | None = None
 
 
 def reference_modes(model, data, n_modes: int = 6, solver: str = "-genBandArpack",
-                    shapes: bool = True) -> ReferenceResult:
-    """:func:`opensees_modes` for the pose set in ``data`` and ``model``'s parameters and effects."""
+                    shapes: bool = True, **options) -> ReferenceResult:
+    """:func:`opensees_modes` for the pose set in ``data`` and ``model``'s parameters and effects.
+
+    ``options``: ``constraints``, ``penalty``, ``margin``, ``platform_mass`` of :func:`opensees_modes`.
+    """
     if model.mass != "consistent":
         raise ValueError("the OpenSees reference uses the consistent Timoshenko mass; "
                          "build the model with mass='consistent'")
     return opensees_modes(data.geometry, {k: r.nodes_s for k, r in model.rods.items()}, model.parameters,
-                          model.effects, n_modes, solver, shapes)
+                          model.effects, n_modes, solver, shapes, **options)

@@ -21,7 +21,7 @@ Gamma_{i,j}, Eqs. 31-42).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.sparse as sp
@@ -80,6 +80,10 @@ class CoordinateLayout:
         ``(limb, joint) -> coordinate`` of a compliant joint's relative rotation.
     foot_translation : dict
         ``limb -> first coordinate`` of a compliant foot's translations.
+    rod_modes : dict
+        ``(limb, rod) -> (first coordinate, count)`` of the modal coordinates of a rod
+        whose interior nodes are condensed (Craig-Bampton, :mod:`srrr_pin.reductions`);
+        empty for the full model.
     """
 
     n: int
@@ -89,25 +93,32 @@ class CoordinateLayout:
     joint_node: dict
     relative: dict
     foot_translation: dict
+    rod_modes: dict = field(default_factory=dict)
 
     def index(self, label: str) -> int:
         return self.labels.index(label)
 
 
-def build_layout(nodes_s: dict, compliant_joints=(), compliant_feet=()) -> CoordinateLayout:
+def build_layout(nodes_s: dict, compliant_joints=(), compliant_feet=(), rod_modes=None) -> CoordinateLayout:
     """Layout for rods with node positions ``nodes_s[(limb, rod)]`` (increasing, 0..1).
 
     Parameters
     ----------
     nodes_s : dict
-        ``(limb, rod) -> array of node positions s`` (t + 1 of them for t elements).
+        ``(limb, rod) -> array of node positions s`` of the nodes that carry
+        coordinates (t + 1 of them for t elements; the two end nodes of a condensed rod).
     compliant_joints : iterable of (limb, joint)
         Joints with a torsional spring: each adds a relative-rotation coordinate.
     compliant_feet : iterable of int
         Limbs whose foot translates on springs: each adds three coordinates.
+    rod_modes : dict, optional
+        ``(limb, rod) -> k``: the rod carries k modal coordinates (Craig-Bampton
+        fixed-interface modes), placed where its interior nodes would be in Eq. (29).
     """
     compliant_joints = set(compliant_joints)
     compliant_feet = set(compliant_feet)
+    rod_modes = dict(rod_modes or {})
+    modal: dict = {}
     labels: list = []
 
     def add(prefix, names):
@@ -125,6 +136,9 @@ def build_layout(nodes_s: dict, compliant_joints=(), compliant_feet=()) -> Coord
             # interior nodes from the distal end towards the proximal one, as in Eq. (29)
             interior[(limb, rod)] = {k: add(f"limb{limb}.{rod}.n{k}", DOF_NAMES)
                                      for k in range(len(s) - 2, 0, -1)}
+            if rod_modes.get((limb, rod), 0) > 0:
+                count = int(rod_modes[(limb, rod)])
+                modal[(limb, rod)] = (add(f"limb{limb}.{rod}", [f"q{j + 1}" for j in range(count)]), count)
             if joint:
                 joint_node[(limb, joint)] = add(f"limb{limb}.{joint}", DOF_NAMES)
     o = add("o", DOF_NAMES)
@@ -156,13 +170,19 @@ def build_layout(nodes_s: dict, compliant_joints=(), compliant_feet=()) -> Coord
             else:
                 end = NodeLink("joint", joint_node[(limb, second_joint)])
             rod_nodes[(limb, rod)] = tuple([start, *links, end])
-    return CoordinateLayout(len(labels), tuple(labels), o, rod_nodes, joint_node, relative, foot_translation)
+    return CoordinateLayout(len(labels), tuple(labels), o, rod_nodes, joint_node, relative, foot_translation,
+                            modal)
 
 
 def skew(v) -> np.ndarray:
-    """[v x], shape (3, 3)."""
-    x, y, z = v
-    return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+    """[v x], shape (..., 3, 3) for v of shape (..., 3)."""
+    v = np.asarray(v, dtype=float)
+    out = np.zeros(v.shape[:-1] + (3, 3))
+    x, y, z = v[..., 0], v[..., 1], v[..., 2]
+    out[..., 0, 1], out[..., 0, 2] = -z, y
+    out[..., 1, 0], out[..., 1, 2] = z, -x
+    out[..., 2, 0], out[..., 2, 1] = -y, x
+    return out
 
 
 def rigid_rows(o_index: int, offset) -> tuple:
@@ -190,18 +210,82 @@ def rigid_rows(o_index: int, offset) -> tuple:
     return rows, cols, vals
 
 
+@dataclass(frozen=True, eq=False)
+class LocalMap:
+    """A coordinate map Gamma, shape (k, n), kept on its non-zero columns: ``Gamma[:, cols] = values``.
+
+    The generic assembler (:func:`srrr_pin.assembly.assemble_terms`) works on these:
+    the term ``Gamma^T C Gamma`` only touches ``cols``.
+
+    Attributes
+    ----------
+    cols : ndarray of int, shape (c,)
+        Distinct coordinates, increasing.
+    values : ndarray, shape (k, c)
+    n : int
+        Number of coordinates.
+
+    A batch of g maps of equal shapes (one term each, see
+    :func:`~srrr_pin.assembly.assemble_terms`) has ``cols`` (g, c) and ``values``
+    (g, k, c); :meth:`toarray` and :meth:`tocsr` are for single maps.
+    """
+
+    cols: np.ndarray
+    values: np.ndarray
+    n: int
+
+    @property
+    def shape(self) -> tuple:
+        return (self.values.shape[0], self.n)
+
+    def toarray(self) -> np.ndarray:
+        out = np.zeros(self.shape)
+        out[:, self.cols] = self.values
+        return out
+
+    def tocsr(self) -> sp.csr_matrix:
+        k, c = self.values.shape
+        return sp.csr_matrix((self.values.ravel(), np.tile(self.cols, k), np.arange(0, k * c + 1, c)),
+                             shape=self.shape)
+
+    def __matmul__(self, x):
+        return self.values @ np.asarray(x)[self.cols]
+
+
+def rigid_block(offset) -> np.ndarray:
+    """The rigid map of X_o to a point at ``offset`` = p - o: ``[[I, -[offset x]], [0, I]]`` (Eq. 25).
+
+    Shape (..., 6, 6) for ``offset`` of shape (..., 3) (a batch of poses).
+    """
+    offset = np.asarray(offset, dtype=float)
+    T = np.zeros(offset.shape[:-1] + (6, 6))
+    T[..., np.arange(6), np.arange(6)] = 1.0
+    T[..., :3, 3:] = -skew(offset)
+    return T
+
+
+def rigid_map(layout: CoordinateLayout, offset, rows_wanted: int = 6) -> LocalMap:
+    """Gamma of a point rigidly fixed to the platform at ``offset`` = p - o: shape (rows_wanted, n).
+
+    ``offset`` of shape (P, 3) gives the maps of P poses (values (P, rows_wanted, 6)).
+    """
+    return LocalMap(np.arange(layout.o, layout.o + 6), rigid_block(offset)[..., :rows_wanted, :], layout.n)
+
+
+def selection(layout: CoordinateLayout, start: int, count: int) -> LocalMap:
+    """Rows picking coordinates ``start .. start + count - 1``: shape (count, n)."""
+    return LocalMap(np.arange(start, start + count), np.eye(count), layout.n)
+
+
 def point_map(layout: CoordinateLayout, origin, point, rows_wanted=6) -> sp.csr_matrix:
-    """Gamma of a point rigidly fixed to the platform: shape (rows_wanted, n)."""
-    r, c, v = rigid_rows(layout.o, np.asarray(point, dtype=float) - np.asarray(origin, dtype=float))
-    keep = [k for k, row in enumerate(r) if row < rows_wanted]
-    return sp.csr_matrix(([v[k] for k in keep], ([r[k] for k in keep], [c[k] for k in keep])),
-                         shape=(rows_wanted, layout.n))
+    """Gamma of a point rigidly fixed to the platform: shape (rows_wanted, n), scipy sparse."""
+    offset = np.asarray(point, dtype=float) - np.asarray(origin, dtype=float)
+    return rigid_map(layout, offset, rows_wanted).tocsr()
 
 
 def selector(layout: CoordinateLayout, start: int, count: int) -> sp.csr_matrix:
-    """Rows picking coordinates ``start .. start + count - 1``: shape (count, n)."""
-    return sp.csr_matrix((np.ones(count), (np.arange(count), np.arange(start, start + count))),
-                         shape=(count, layout.n))
+    """Rows picking coordinates ``start .. start + count - 1``: shape (count, n), scipy sparse."""
+    return selection(layout, start, count).tocsr()
 
 
 def rod_node_positions(geometry, limb: int, rod: str, nodes_s) -> np.ndarray:
@@ -214,6 +298,183 @@ def rod_node_positions(geometry, limb: int, rod: str, nodes_s) -> np.ndarray:
     return start + s * (end - start)
 
 
+# skew(d) entries: -[d x][i, j] = sign * d[component]
+_SKEW = [(0, 1, 2, +1.0), (0, 2, 1, -1.0), (1, 0, 2, -1.0), (1, 2, 0, +1.0), (2, 0, 1, +1.0), (2, 1, 0, -1.0)]
+
+
+@dataclass(frozen=True, eq=False)
+class RodMapPlan:
+    """Pose-independent structure of the rods' coordinate maps (the rows of Gamma_{i,j}, Eqs. 30-42).
+
+    Every rod's map is a :class:`LocalMap` over its nodes' six world DOFs (then its
+    modal coordinates, for a condensed rod).  What changes with the pose is only
+    the rigid offsets p - o of the nodes on the platform and the axes of compliant
+    joints; the plan keeps, in one flat array of all rods' map values, the constant
+    entries and where those pose-dependent entries go.
+
+    Attributes
+    ----------
+    keys : tuple
+        Rods in :data:`ROD_ORDER`.
+    cols : dict
+        ``key -> cols`` of the rod's map.
+    spans : dict
+        ``key -> (start, rows, c)`` of the rod's values in the flat array.
+    node_rows : dict
+        ``key -> rows`` of node DOFs (the rest are modal coordinates).
+    constant : ndarray
+        The flat values with every pose-dependent entry zero.
+    rigid_at, rigid_node, rigid_comp, rigid_sign : ndarray
+        Flat positions of the -[(p - o) x] entries, which platform node (index into
+        ``rigid_nodes``), which component of p - o, and the sign.
+    rigid_nodes : list of (limb, rod, s)
+        Nodes rigidly on the platform.
+    rigid_points, rigid_s : ndarray
+        Of each such node: (limb index, rod index) into ``geometry.points`` and s.
+    axis_at, axis_src : ndarray
+        Flat positions of compliant-joint axis entries and their index into
+        ``geometry.axes.ravel()``.
+    gamma_data, gamma_indices, gamma_indptr : ndarray
+        CSR structure of the node rows of all rods stacked (:func:`stack_node_rows`):
+        flat positions of its data, its column indices and row pointers.
+    n : int
+    """
+
+    keys: tuple
+    cols: dict
+    spans: dict
+    node_rows: dict
+    constant: np.ndarray
+    rigid_at: np.ndarray
+    rigid_node: np.ndarray
+    rigid_comp: np.ndarray
+    rigid_sign: np.ndarray
+    rigid_nodes: list
+    rigid_points: np.ndarray
+    rigid_s: np.ndarray
+    axis_at: np.ndarray
+    axis_src: np.ndarray
+    gamma_data: np.ndarray
+    gamma_indices: np.ndarray
+    gamma_indptr: np.ndarray
+    n: int
+
+
+def rod_map_plan(layout: CoordinateLayout, nodes_s: dict) -> RodMapPlan:
+    """The :class:`RodMapPlan` of ``layout`` with coordinate-carrying nodes ``nodes_s[(limb, rod)]``."""
+    cols_of, spans, node_rows = {}, {}, {}
+    constant = []
+    rigid_at, rigid_node, rigid_comp, rigid_sign, rigid_nodes = [], [], [], [], []
+    axis_at, axis_src = [], []
+    start = 0
+    for limb, rod in ROD_ORDER:
+        key = (limb, rod)
+        k = LIMBS.index(limb)
+        links = layout.rod_nodes[key]
+        s = np.asarray(nodes_s[key], dtype=float)
+        if len(links) != len(s):
+            raise ValueError(f"rod {key}: {len(s)} nodes but the layout has {len(links)}")
+        entries = []  # (row, col, value); value None marks a pose-dependent entry (kind, data)
+        for a, link in enumerate(links):
+            r0 = 6 * a
+            if link.kind in ("own", "joint"):
+                entries += [(r0 + i, link.index + i, 1.0) for i in range(6)]
+            elif link.kind == "platform":
+                entries += [(r0 + i, link.index + i, 1.0) for i in range(6)]
+                node = len(rigid_nodes)
+                rigid_nodes.append((limb, rod, float(s[a])))
+                entries += [(r0 + i, link.index + 3 + j, ("rigid", node, comp, sign)) for i, j, comp, sign in _SKEW]
+            elif link.kind == "foot":
+                entries += [(r0 + 3 + i, link.index + i, 1.0) for i in range(3)]
+                if link.translation is not None:
+                    entries += [(r0 + i, link.translation + i, 1.0) for i in range(3)]
+            if link.relative is not None:
+                j = JOINT_NAMES.index(link.joint)
+                entries += [(r0 + 3 + i, link.relative, ("axis", (k * 3 + j) * 3 + i)) for i in range(3)]
+        rows = 6 * len(links)
+        node_rows[key] = rows
+        if key in layout.rod_modes:
+            first, count = layout.rod_modes[key]
+            entries += [(rows + i, first + i, 1.0) for i in range(count)]
+            rows += count
+        cols = np.array(sorted({c for _, c, _ in entries}), dtype=int)
+        where = {c: i for i, c in enumerate(cols)}
+        block = np.zeros((rows, len(cols)))
+        for r, c, v in entries:
+            pos = start + r * len(cols) + where[c]
+            if isinstance(v, tuple):
+                if v[0] == "rigid":
+                    rigid_at.append(pos)
+                    rigid_node.append(v[1])
+                    rigid_comp.append(v[2])
+                    rigid_sign.append(v[3])
+                else:
+                    axis_at.append(pos)
+                    axis_src.append(v[1])
+            else:
+                block[r, where[c]] += v
+        cols_of[key] = cols
+        spans[key] = (start, rows, len(cols))
+        constant.append(block.ravel())
+        start += block.size
+    data, indices, counts = [], [], []
+    for key in ROD_ORDER:
+        first, _, c = spans[key]
+        rows = node_rows[key]
+        data.append(first + np.arange(rows * c))
+        indices.append(np.tile(cols_of[key], rows))
+        counts.append(np.full(rows, c))
+    counts = np.concatenate(counts)
+    as_int = lambda x: np.array(x, dtype=int).reshape(-1)  # noqa: E731
+    points = np.array([(limb - 1, ROD_NAMES.index(rod)) for limb, rod, _ in rigid_nodes], dtype=int).reshape(-1, 2)
+    return RodMapPlan(ROD_ORDER, cols_of, spans, node_rows, np.concatenate(constant), as_int(rigid_at),
+                      as_int(rigid_node), as_int(rigid_comp), np.array(rigid_sign, dtype=float), rigid_nodes,
+                      points, np.array([s for _, _, s in rigid_nodes], dtype=float), as_int(axis_at),
+                      as_int(axis_src), np.concatenate(data), np.concatenate(indices),
+                      np.concatenate([[0], np.cumsum(counts)]), layout.n)
+
+
+def rod_map_values(plan: RodMapPlan, geometry) -> np.ndarray:
+    """All rods' map values at the pose of ``geometry``, in the plan's flat order.
+
+    Returns
+    -------
+    ndarray, shape (F,) or (P, F)
+        (P, F) for a batch of P poses (:func:`~srrr_pin.kinematics.stack_geometries`).
+    """
+    batch = geometry.origin.shape[:-1]
+    flat = np.repeat(plan.constant[None], int(np.prod(batch, dtype=int)), axis=0).reshape(batch + (-1,))
+    if plan.rigid_nodes:
+        i, j = plan.rigid_points[:, 0], plan.rigid_points[:, 1]
+        ends = geometry.points[..., i, j, :]
+        nxt = geometry.points[..., i, j + 1, :]
+        offsets = ends + plan.rigid_s[:, None] * (nxt - ends) - geometry.origin[..., None, :]
+        flat[..., plan.rigid_at] = plan.rigid_sign * offsets[..., plan.rigid_node, plan.rigid_comp]
+    if plan.axis_at.size:
+        flat[..., plan.axis_at] = geometry.axes.reshape(batch + (-1,))[..., plan.axis_src]
+    return flat
+
+
+def maps_from_values(plan: RodMapPlan, flat: np.ndarray) -> dict:
+    """``(limb, rod) -> LocalMap`` viewing the flat values of :func:`rod_map_values`."""
+    out = {}
+    for key in plan.keys:
+        start, rows, c = plan.spans[key]
+        out[key] = LocalMap(plan.cols[key], flat[start:start + rows * c].reshape(rows, c), plan.n)
+    return out
+
+
+def rod_maps(plan: RodMapPlan, geometry) -> dict:
+    """Every rod's :class:`LocalMap` at the pose of ``geometry``: ``(limb, rod) -> LocalMap``."""
+    return maps_from_values(plan, rod_map_values(plan, geometry))
+
+
+def stack_node_rows(plan: RodMapPlan, flat: np.ndarray) -> sp.csr_matrix:
+    """The node rows of all rods' maps stacked in :data:`ROD_ORDER`: Gamma of all rod nodes, shape (6 N, n)."""
+    return sp.csr_matrix((flat[plan.gamma_data], plan.gamma_indices, plan.gamma_indptr),
+                         shape=(plan.gamma_indptr.size - 1, plan.n))
+
+
 def rod_gamma(layout: CoordinateLayout, geometry, nodes_s: dict) -> sp.csr_matrix:
     """Map from the coordinates to the world DOFs of all rod nodes.
 
@@ -223,38 +484,8 @@ def rod_gamma(layout: CoordinateLayout, geometry, nodes_s: dict) -> sp.csr_matri
     -------
     scipy.sparse.csr_matrix, shape (6 * total_nodes, n)
     """
-    rows, cols, vals = [], [], []
-    base = 0
-    origin = geometry.origin
-    for limb, rod in ROD_ORDER:
-        k = LIMBS.index(limb)
-        links = layout.rod_nodes[(limb, rod)]
-        positions = rod_node_positions(geometry, limb, rod, nodes_s[(limb, rod)])
-        for link, p in zip(links, positions):
-            if link.kind in ("own", "joint"):
-                rows.extend(range(base, base + 6))
-                cols.extend(range(link.index, link.index + 6))
-                vals.extend([1.0] * 6)
-            elif link.kind == "platform":
-                r, c, v = rigid_rows(link.index, p - origin)
-                rows.extend(base + i for i in r)
-                cols.extend(c)
-                vals.extend(v)
-            elif link.kind == "foot":
-                rows.extend(range(base + 3, base + 6))
-                cols.extend(range(link.index, link.index + 3))
-                vals.extend([1.0] * 3)
-                if link.translation is not None:
-                    rows.extend(range(base, base + 3))
-                    cols.extend(range(link.translation, link.translation + 3))
-                    vals.extend([1.0] * 3)
-            if link.relative is not None:
-                axis = geometry.axes[k, JOINT_NAMES.index(link.joint)]
-                rows.extend(range(base + 3, base + 6))
-                cols.extend([link.relative] * 3)
-                vals.extend(axis)
-            base += 6
-    return sp.csr_matrix((vals, (rows, cols)), shape=(base, layout.n))
+    plan = rod_map_plan(layout, nodes_s)
+    return stack_node_rows(plan, rod_map_values(plan, geometry))
 
 
 def rigid_motions(layout: CoordinateLayout, geometry, nodes_s: dict) -> np.ndarray:

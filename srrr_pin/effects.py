@@ -31,7 +31,7 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from .coordinates import point_map, selector
+from .coordinates import rigid_map, selection
 from .errors import ModelFileError
 from .parameters import JOINT_NAMES, LIMBS, ROD_NAMES
 
@@ -286,7 +286,9 @@ def effect_terms(effect, layout, geometry) -> list:
     """Contributions ``(matrix, C, Gamma)`` of one effect at a pose.
 
     ``matrix`` is ``'K'`` or ``'M'``; the effect adds ``Gamma^T C Gamma`` to it
-    (``C`` dense (k, k), ``Gamma`` sparse (k, n)).  Effects that change the rods
+    (``C`` dense (k, k), ``Gamma`` a :class:`~srrr_pin.coordinates.LocalMap`, shape (k, n)).
+    With a batch of poses in ``geometry`` (leading axis P), pose-dependent maps have
+    values of shape (P, k, c).  Effects that change the rods
     (``rod_stiffness``, ``material``) act on the element sections instead and
     return nothing here.
     """
@@ -294,22 +296,22 @@ def effect_terms(effect, layout, geometry) -> list:
     if isinstance(effect, JointCompliance):
         for limb in effect.limbs():
             idx = layout.relative[(limb, effect.joint)]
-            terms.append(("K", np.array([[effect.k]]), selector(layout, idx, 1)))
+            terms.append(("K", np.array([[effect.k]]), selection(layout, idx, 1)))
     elif isinstance(effect, FootCompliance):
         for limb in effect.limbs():
             idx = layout.foot_translation[limb]
             # the wall normal is world z (conventions.md)
-            terms.append(("K", np.diag([effect.k_t, effect.k_t, effect.k_n]), selector(layout, idx, 3)))
+            terms.append(("K", np.diag([effect.k_t, effect.k_t, effect.k_n]), selection(layout, idx, 3)))
     elif isinstance(effect, JointMass):
         C = np.diag([effect.m] * 3 + [effect.I] * 3)
         for limb in effect.limbs():
             k = LIMBS.index(limb)
             if effect.joint == "A":
-                gamma = point_map(layout, geometry.origin, geometry.points[k, 0])
+                gamma = rigid_map(layout, geometry.points[..., k, 0, :] - geometry.origin)
             else:
-                gamma = selector(layout, layout.joint_node[(limb, effect.joint)], 6)
+                gamma = selection(layout, layout.joint_node[(limb, effect.joint)], 6)
             terms.append(("M", C, gamma))
     elif isinstance(effect, Payload):
-        point = geometry.origin + geometry.rotation @ np.asarray(effect.offset)
-        terms.append(("M", effect.m * np.eye(3), point_map(layout, geometry.origin, point, rows_wanted=3)))
+        arm = geometry.rotation @ np.asarray(effect.offset)  # p - o in world axes
+        terms.append(("M", effect.m * np.eye(3), rigid_map(layout, arm, rows_wanted=3)))
     return terms

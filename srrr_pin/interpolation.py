@@ -45,11 +45,14 @@ def rod_displacements(model, data, vectors, limb: int, rod: str, s) -> np.ndarra
         assemble(model, data)
     r = model.rods[(limb, rod)]
     base = rod_row_offsets(model)[(limb, rod)]
-    nodal = data.rod_gamma[base:base + 6 * len(r.nodes_s)] @ X  # (6 nodes, k), world axes
+    nn = len(r.dof_nodes_s)
+    nodal = data.rod_gamma[base:base + 6 * nn] @ X  # (6 nodes, k), world axes
     frame = data.geometry.rod_frames[limb - 1, ROD_NAMES.index(rod)]
-    nn = len(r.nodes_s)
     local = np.einsum("ji,njk->nik", frame, nodal.reshape(nn, 2, 3, -1).reshape(nn * 2, 3, -1))
     local = local.reshape(nn * 6, -1)
+    if r.recovery is not None:  # condensed rod: all nodes from the end nodes and the modal coordinates
+        first, count = model.layout.rod_modes.get((limb, rod), (0, 0))
+        local = r.recovery @ np.vstack([local, X[first:first + count]])
     element = np.clip(np.searchsorted(r.nodes_s, s, side="right") - 1, 0, len(r.sections) - 1)
     out = np.zeros((s.size, 6, X.shape[1]))
     for e in np.unique(element):

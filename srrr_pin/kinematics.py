@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -34,10 +35,11 @@ def rotation_rpy(roll: float, pitch: float, yaw: float) -> np.ndarray:
     cr, sr = math.cos(roll), math.sin(roll)
     cp, sp = math.cos(pitch), math.sin(pitch)
     cy, sy = math.cos(yaw), math.sin(yaw)
-    rz = np.array([[cy, -sy, 0], [sy, cy, 0], [0, 0, 1.0]])
-    ry = np.array([[cp, 0, sp], [0, 1.0, 0], [-sp, 0, cp]])
-    rx = np.array([[1.0, 0, 0], [0, cr, -sr], [0, sr, cr]])
-    return rz @ ry @ rx
+    return np.array([
+        [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+        [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+        [-sp, cp * sr, cp * cr],
+    ])
 
 
 @dataclass(frozen=True)
@@ -69,10 +71,15 @@ class Pose:
         if not all(math.isfinite(v) for v in values):
             raise PoseError(f"pose {self.name}: non-finite value in {values}", self.name)
 
-    @property
+    @cached_property
+    def feet_array(self) -> np.ndarray:
+        """D_1..D_4 as an array, shape (4, 3) (computed once per pose; do not modify it)."""
+        return np.array(self.feet, dtype=float)
+
+    @cached_property
     def rotation(self) -> np.ndarray:
-        """Platform rotation matrix, shape (3, 3)."""
-        return rotation_rpy(*np.radians(self.rpy_deg))
+        """Platform rotation matrix, shape (3, 3) (computed once per pose; do not modify it)."""
+        return rotation_rpy(*(math.radians(a) for a in self.rpy_deg))
 
     def moved(self, position=None, name=None) -> Pose:
         """The same feet and orientation with o at ``position``."""
@@ -148,18 +155,21 @@ def inverse_kinematics(pose: Pose, parameters: Parameters | None = None) -> list
         the message names the pose and the limb.
     """
     p = parameters or Parameters()
-    R = pose.rotation
-    o = np.asarray(pose.position, dtype=float)
+    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = pose.rotation.tolist()
+    ox, oy, oz = pose.position
     L1, L2, L3 = p.L_AB, p.L_BC, p.L_CD
+    w = p.platform_half_width
     out = []
-    for limb, foot in zip(LIMBS, pose.feet):
-        if abs(foot[2]) > WALL_TOLERANCE:
+    for limb, foot, (su, sv) in zip(LIMBS, pose.feet, CORNER_SIGNS):
+        fx, fy, fz = foot
+        if abs(fz) > WALL_TOLERANCE:
             raise PoseError(f"pose {pose.name}, limb {limb}: foot is not on the wall plane z = 0 "
-                            f"(z = {foot[2]!r} m)", pose.name, limb)
-        su, sv = CORNER_SIGNS[limb - 1]
-        a = np.array(p.corner(limb))
-        d = R.T @ (np.asarray(foot, dtype=float) - o)  # foot in platform coordinates
-        du, dv, dw = d - a
+                            f"(z = {fz!r} m)", pose.name, limb)
+        ex, ey, ez = fx - ox, fy - oy, fz - oz
+        # foot - A in platform coordinates: R^T (D - o) - a
+        du = r00 * ex + r10 * ey + r20 * ez - su * w
+        dv = r01 * ex + r11 * ey + r21 * ez - sv * w
+        dw = r02 * ex + r12 * ey + r22 * ez
         l_ad = math.hypot(du, dv)  # L_AiDi, Eq. (1)
         height = -dw  # H_i: the foot lies below the platform plane, towards the wall
         if l_ad < 1e-9:
@@ -177,8 +187,7 @@ def inverse_kinematics(pose: Pose, parameters: Parameters | None = None) -> list
         cos3 = min(1.0, max(-1.0, (L2**2 + L3**2 - l_bd**2) / (2 * L2 * L3)))
         cosb = min(1.0, max(-1.0, (L2**2 + l_bd**2 - L3**2) / (2 * L2 * l_bd)))
         eta3 = math.pi - math.acos(cos3)  # Eq. (2)
-        beta = math.acos(cosb)
-        eta2 = math.atan2(height, l_ad - L1) - beta  # Eq. (4), knee away from the wall
+        eta2 = math.atan2(height, l_ad - L1) - math.acos(cosb)  # Eq. (4), knee away from the wall
         out.append(LimbAngles(theta1, eta2, eta3))
     return out
 
@@ -188,18 +197,46 @@ def joint_index_q(pin_model, name: str) -> int:
     return pin_model.joints[pin_model.getJointId(name)].idx_q
 
 
-def configuration(pin_model, pose: Pose, angles) -> np.ndarray:
+@dataclass(frozen=True)
+class PinocchioIds:
+    """Ids of the robot's joints and frames in a Pinocchio model (looked up once, see ``Data``).
+
+    Attributes
+    ----------
+    joints : ndarray of int, shape (4, 3)
+        ``getJointId('limb<i>_<a|b|c>')``.
+    q_index : ndarray of int, shape (4, 3)
+        Their ``idx_q``.
+    feet : tuple of int
+        ``getFrameId('limb<i>_foot')``.
+    joint_list : tuple of int
+        ``joints`` flat (limb-major) as Python ints.
+    """
+
+    joints: np.ndarray
+    q_index: np.ndarray
+    feet: tuple
+    joint_list: tuple
+
+
+def pinocchio_ids(pin_model) -> PinocchioIds:
+    """Look up the joint and frame ids of the generated URDF in ``pin_model``."""
+    joints = np.array([[pin_model.getJointId(f"limb{limb}_{j}") for j in "abc"] for limb in LIMBS])
+    q_index = np.array([[pin_model.joints[int(jid)].idx_q for jid in row] for row in joints])
+    feet = tuple(pin_model.getFrameId(f"limb{limb}_foot") for limb in LIMBS)
+    return PinocchioIds(joints, q_index, feet, tuple(int(i) for i in joints.ravel()))
+
+
+def configuration(pin_model, pose: Pose, angles, ids: PinocchioIds | None = None) -> np.ndarray:
     """Pinocchio configuration q (free flyer + 12 revolute joints) of ``pose``."""
     import pinocchio as pin
 
+    ids = ids or pinocchio_ids(pin_model)
     q = pin.neutral(pin_model)
     q[:3] = pose.position
     quat = pin.Quaternion(pose.rotation)
     q[3:7] = quat.coeffs()  # x, y, z, w
-    for limb, ang in zip(LIMBS, angles):
-        q[joint_index_q(pin_model, f"limb{limb}_a")] = ang.theta1
-        q[joint_index_q(pin_model, f"limb{limb}_b")] = ang.theta2
-        q[joint_index_q(pin_model, f"limb{limb}_c")] = ang.theta3
+    q[ids.q_index.ravel()] = [v for ang in angles for v in (ang.theta1, ang.theta2, ang.theta3)]
     return q
 
 
@@ -229,7 +266,14 @@ class LimbGeometry:
     rod_frames: np.ndarray
 
 
-def limb_geometry(pin_model, pin_data, q: np.ndarray, pose: Pose) -> LimbGeometry:
+def stack_geometries(geometries) -> LimbGeometry:
+    """A batch of poses' geometries: every array of :class:`LimbGeometry` with a leading pose axis P."""
+    geometries = list(geometries)
+    return LimbGeometry(*(np.stack([getattr(g, f) for g in geometries])
+                          for f in ("origin", "rotation", "points", "axes", "rod_frames")))
+
+
+def limb_geometry(pin_model, pin_data, q: np.ndarray, pose: Pose, ids: PinocchioIds | None = None) -> LimbGeometry:
     """``forwardKinematics`` + ``updateFramePlacements`` at q -> joint positions and axes.
 
     Raises
@@ -239,27 +283,25 @@ def limb_geometry(pin_model, pin_data, q: np.ndarray, pose: Pose) -> LimbGeometr
     """
     import pinocchio as pin
 
+    ids = ids or pinocchio_ids(pin_model)
     pin.forwardKinematics(pin_model, pin_data, q)
     pin.updateFramePlacements(pin_model, pin_data)
-    points = np.zeros((4, 4, 3))
-    axes = np.zeros((4, 3, 3))
-    frames = np.zeros((4, 3, 3, 3))
-    for k, limb in enumerate(LIMBS):
-        for j, joint in enumerate("abc"):
-            jid = pin_model.getJointId(f"limb{limb}_{joint}")
-            oMi = pin_data.oMi[jid]
-            points[k, j] = oMi.translation
-            frames[k, j] = oMi.rotation
-            # joint A turns about w; B and C about y of the limb frames (see urdf.py)
-            axes[k, j] = pin_data.oMi[1].rotation[:, 2] if joint == "a" else oMi.rotation[:, 1]
-        foot = pin_data.oMf[pin_model.getFrameId(f"limb{limb}_foot")].translation
-        points[k, 3] = foot
-        miss = float(np.linalg.norm(foot - np.asarray(pose.feet[k])))
-        if miss > FOOT_TOLERANCE:
-            raise PoseError(f"pose {pose.name}, limb {limb}: foot frame misses the requested foot by "
-                            f"{miss:.3g} m", pose.name, limb)
-    root = pin_data.oMi[1]
-    return LimbGeometry(root.translation.copy(), root.rotation.copy(), points, axes, frames)
+    oMi, oMf = pin_data.oMi, pin_data.oMf
+    H = np.array([oMi[i].homogeneous for i in ids.joint_list]).reshape(4, 3, 4, 4)
+    points = np.empty((4, 4, 3))
+    points[:, :3] = H[:, :, :3, 3]
+    points[:, 3] = [oMf[f].translation for f in ids.feet]
+    frames = np.ascontiguousarray(H[:, :, :3, :3])
+    root = oMi[1].homogeneous
+    # joint A turns about w; B and C about y of the limb frames (see urdf.py)
+    axes = frames[:, :, :, 1].copy()
+    axes[:, 0] = root[:3, 2]
+    miss = np.sqrt(((points[:, 3] - pose.feet_array) ** 2).sum(axis=1))
+    if miss.max() > FOOT_TOLERANCE:
+        k = int(np.argmax(miss > FOOT_TOLERANCE))
+        raise PoseError(f"pose {pose.name}, limb {LIMBS[k]}: foot frame misses the requested foot by "
+                        f"{miss[k]:.3g} m", pose.name, LIMBS[k])
+    return LimbGeometry(root[:3, 3].copy(), root[:3, :3].copy(), points, axes, frames)
 
 
 def read_poses(path, parameters: Parameters | None = None, check_reach: bool = True) -> list:

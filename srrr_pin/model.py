@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from .beam import MASS_KINDS, Section, rod_matrices
-from .coordinates import ROD_ORDER, build_layout
+from .coordinates import ROD_ORDER, build_layout, stack_node_rows
 from .effects import (
     compliant_feet,
     compliant_joints,
@@ -37,7 +37,7 @@ from .effects import (
     validate_effects,
 )
 from .errors import ModelFileError
-from .kinematics import Pose, configuration, inverse_kinematics, limb_geometry
+from .kinematics import Pose, configuration, inverse_kinematics, limb_geometry, pinocchio_ids
 from .parameters import Parameters, parameters_from_dict
 from .urdf import build_pinocchio_model
 
@@ -59,7 +59,19 @@ class RodModel:
         Node positions along the rod (0 at its first-named joint).
     sections : tuple of Section, length m
     K_local, M_local : ndarray, shape (6 (m + 1), 6 (m + 1))
-        Rod stiffness and mass in rod axes, Eq. (19).
+        Rod stiffness and mass in rod axes, Eq. (19), over the node DOFs.  For a
+        condensed rod (Craig-Bampton superelement, :mod:`srrr_pin.reductions`) they are
+        over the rod's coordinates instead: the six DOFs of each end node, then
+        ``modes`` modal coordinates; shape (12 + modes, 12 + modes).
+    modes : int
+        Modal coordinates of a condensed rod (0 otherwise).
+    recovery : ndarray or None, shape (6 (m + 1), 12 + modes)
+        Of a condensed rod: the local DOFs of all its nodes from its coordinates
+        (``None`` for a full rod).
+    H_local : ndarray or None, shape (12 + modes, 12 + modes)
+        Of a condensed rod: its residual-flexibility term (kg^2/N, rod axes), the
+        first-order effect of the omitted fixed-interface modes
+        (:func:`srrr_pin.reductions.condense_rod`); ``None`` for a full rod.
     """
 
     limb: int
@@ -69,6 +81,14 @@ class RodModel:
     sections: tuple
     K_local: np.ndarray
     M_local: np.ndarray
+    modes: int = 0
+    recovery: np.ndarray | None = None
+    H_local: np.ndarray | None = None
+
+    @property
+    def dof_nodes_s(self) -> np.ndarray:
+        """Positions of the nodes that carry coordinates: all nodes, or the two ends of a condensed rod."""
+        return self.nodes_s if self.recovery is None else self.nodes_s[[0, -1]]
 
 
 @dataclass(frozen=True, eq=False)
@@ -90,6 +110,9 @@ class Model:
     rods : dict
         ``(limb, rod) -> RodModel``.
     layout : CoordinateLayout
+    reduction : str or None
+        ``None`` for the full model; what condensed it otherwise (e.g.
+        ``'craig-bampton k=4'``, :func:`srrr_pin.reductions.craig_bampton_model`).
     """
 
     parameters: Parameters
@@ -99,6 +122,7 @@ class Model:
     pin_model: object
     rods: dict
     layout: object
+    reduction: str | None = None
 
     @property
     def n_dof(self) -> int:
@@ -124,6 +148,8 @@ class Data:
     Attributes
     ----------
     pin_data : pinocchio.Data
+    pin_ids : PinocchioIds
+        Joint and frame ids of the robot in ``model.pin_model``.
     pose : Pose or None
     q : ndarray or None
         Pinocchio configuration.
@@ -131,6 +157,8 @@ class Data:
     rod_gamma : scipy.sparse matrix or None
         Map from coordinates to rod node DOFs.
     K, M : scipy.sparse matrices or None
+    assembly_plan : AssemblyPlan or None
+        Pose-independent assembly structure, built at the first assembly and kept.
     freq_hz : ndarray or None
     modes : ndarray or None
         Mass-normalised mode shapes, shape (n, N).
@@ -138,14 +166,35 @@ class Data:
 
     def __init__(self, model: Model):
         self.pin_data = model.pin_model.createData()
+        self.pin_ids = pinocchio_ids(model.pin_model)
         self.pose = None
         self.q = None
         self.geometry = None
-        self.rod_gamma = None
+        self._rod_gamma = None
+        self._rod_map_values = None
         self.K = None
         self.M = None
+        self.assembly_plan = None
         self.freq_hz = None
         self.modes = None
+
+    @property
+    def rod_gamma(self):
+        """Map from the coordinates to the world DOFs of all rod nodes (scipy sparse), built when first used."""
+        if self._rod_gamma is None and self._rod_map_values is not None:
+            self._rod_gamma = stack_node_rows(self.assembly_plan.maps, self._rod_map_values)
+        return self._rod_gamma
+
+    @rod_gamma.setter
+    def rod_gamma(self, value):
+        self._rod_gamma = value
+        if value is None:
+            self._rod_map_values = None
+
+    def set_rod_map_values(self, flat) -> None:
+        """Keep the rods' map values of the current pose (:func:`~srrr_pin.coordinates.rod_map_values`)."""
+        self._rod_map_values = flat
+        self._rod_gamma = None
 
 
 def rod_nodes(elements_per_rod: int, breakpoints=()) -> np.ndarray:
@@ -217,8 +266,8 @@ def set_pose(model: Model, data: Data, pose: Pose):
         Unreachable pose (names the pose and the limb).
     """
     angles = inverse_kinematics(pose, model.parameters)
-    q = configuration(model.pin_model, pose, angles)
-    geometry = limb_geometry(model.pin_model, data.pin_data, q, pose)
+    q = configuration(model.pin_model, pose, angles, data.pin_ids)
+    geometry = limb_geometry(model.pin_model, data.pin_data, q, pose, data.pin_ids)
     data.pose, data.q, data.geometry = pose, q, geometry
     data.rod_gamma = data.K = data.M = data.freq_hz = data.modes = None
     return geometry

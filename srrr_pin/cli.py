@@ -1,4 +1,4 @@
-"""Command line: ``srrr-pin urdf|modes|paper ...`` (``srrr-pin COMMAND --help``)."""
+"""Command line: ``srrr-pin urdf|modes|paper|map|reductions|sweep ...`` (``srrr-pin COMMAND --help``)."""
 
 from __future__ import annotations
 
@@ -115,6 +115,34 @@ def cmd_paper(args) -> int:
     return 0
 
 
+def cmd_map(args) -> int:
+    from .workspace import DEFAULT_Z, compute_map, parse_range, write_map
+
+    model = model_from_args(args)
+    xs = parse_range(args.xy_range)
+    wmap = compute_map(model, args.pose, xs, xs, DEFAULT_Z[args.pose] if args.z is None else args.z, args.modes,
+                       exact=args.exact, rod_modes=args.rod_modes, progress=True)
+    paths = write_map(args.out, wmap)
+    n = wmap.freq_hz.shape[0] * wmap.freq_hz.shape[1]
+    print(f"wrote {paths[0]} and {len(paths) - 1} pictures ({n} poses, {wmap.method} path, "
+          f"{1e3 * wmap.seconds / n:.2f} ms/pose)", file=sys.stderr)
+    for k in range(wmap.n_modes):
+        f = wmap.freq_hz[:, :, k]
+        print(f"f{k + 1}: {f.min():9.3f} .. {f.max():9.3f} Hz")
+    return 0
+
+
+def cmd_reductions(args) -> int:
+    from .reductions import format_table3, table3
+
+    model = model_from_args(args)
+    print("Table 3 of Wang et al. (2025): reductions over the same assembly, side by side with the paper.")
+    print(f"t = {model.elements_per_rod}, {model.n_dof} coordinates; times are ms per pose on this machine "
+          "(the solution from assembled K, M; the fast path from the pose).")
+    print(format_table3(table3(model, repeat=args.repeat)))
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="srrr-pin", description=__doc__.split("\n")[0])
     sub = parser.add_subparsers(dest="command", required=True)
@@ -139,12 +167,53 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--investigate", action="store_true",
                    help="also score alternative readings of the paper's inputs against its Ansys column")
     p.set_defaults(func=cmd_paper)
+
+    from .fastpath import DEFAULT_ROD_MODES
+    from .workspace import DEFAULT_XY_RANGE
+
+    p = sub.add_parser("map", help="workspace map of the natural frequencies (paper Fig. 8)")
+    p.add_argument("--pose", choices=("paper1", "paper2"), default="paper1",
+                   help="named pose whose feet and orientation are kept (default paper1)")
+    p.add_argument("--out", type=Path, required=True, metavar="DIR", help="writes DIR/map.csv and DIR/f1.png, ...")
+    p.add_argument("--z", type=float, default=None, help="plane of o (m); default 0.35 (paper1), 0.40546 (paper2)")
+    p.add_argument("--xy-range", default=DEFAULT_XY_RANGE, metavar="MIN:MAX:STEP",
+                   help=f"grid of x and y of o (m), default {DEFAULT_XY_RANGE}")
+    p.add_argument("--modes", type=int, default=6, metavar="N", help="number of modes (default 6)")
+    _add_model_options(p)
+    p.add_argument("--exact", action="store_true", help="solve every pose with the full model (slower)")
+    p.add_argument("--rod-modes", type=int, default=DEFAULT_ROD_MODES, metavar="K",
+                   help=f"fast path: fixed-interface modes per rod (default {DEFAULT_ROD_MODES})")
+    p.set_defaults(func=cmd_map)
+
+    p = sub.add_parser("reductions", help="the paper's Table 3: SIM, Guyan, Kuhar, Craig-Bampton vs exact")
+    _add_model_options(p)
+    p.add_argument("--repeat", type=int, default=3, help="time each solution this many times, keep the fastest")
+    p.set_defaults(func=cmd_reductions)
     return parser
+
+
+#: Options whose value may start with a minus sign (``--xy-range -0.1:0.1:0.01``).
+NEGATIVE_VALUE_OPTIONS = ("--xy-range",)
+
+
+def _join_negative_values(argv: list) -> list:
+    """``--xy-range -0.1:...`` -> ``--xy-range=-0.1:...`` (argparse would take the value for an option)."""
+    out, i = [], 0
+    while i < len(argv):
+        a = argv[i]
+        nxt = argv[i + 1] if i + 1 < len(argv) else ""
+        if a in NEGATIVE_VALUE_OPTIONS and nxt[:1] == "-" and (nxt[1:2].isdigit() or nxt[1:2] == "."):
+            out.append(f"{a}={nxt}")
+            i += 2
+        else:
+            out.append(a)
+            i += 1
+    return out
 
 
 def main(argv=None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args = parser.parse_args(_join_negative_values(list(sys.argv[1:] if argv is None else argv)))
     try:
         return args.func(args)
     except SrrrPinError as exc:

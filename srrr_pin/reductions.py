@@ -369,6 +369,8 @@ def craig_bampton_model(model, modes_per_rod: int):
     """
     if model.reduction is not None:
         raise ValueError(f"model is reduced already ({model.reduction})")
+    if isinstance(modes_per_rod, bool) or not isinstance(modes_per_rod, (int, np.integer)) or modes_per_rod < 0:
+        raise ValueError(f"modes per rod must be an integer >= 0, got {modes_per_rod!r}")
     rods = {key: condense_rod(r, modes_per_rod) for key, r in model.rods.items()}
     layout = build_layout({k: r.dof_nodes_s for k, r in rods.items()}, compliant_joints(model.effects),
                           compliant_feet(model.effects), {k: r.modes for k, r in rods.items()})

@@ -153,3 +153,13 @@ def test_table3_rows_have_the_paper_side_by_side():
     assert by["Guyan, joint masters"]["size"] == 66 and by["Guyan, platform masters"]["size"] == 6
     assert all(r["ms"] > 0 for r in rows)
     assert np.abs(by["fast path: superelements k=2 + residual"]["error_pct"]).max() < 1e-3
+
+
+def test_reductions_command(capsys):
+    from srrr_pin.cli import main
+
+    assert main(["reductions", "--elements", "2", "--repeat", "1"]) == 0
+    out = capsys.readouterr().out
+    assert "paper Guyan" in out and "Kuhar, platform masters" in out and "== paper2" in out
+    line = next(x for x in out.splitlines() if x.startswith("exact, dense LAPACK"))
+    assert float(line.split()[3]) == pytest.approx(41.6, abs=0.2)  # paper1 f1 at t = 2

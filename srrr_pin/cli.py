@@ -143,6 +143,26 @@ def cmd_reductions(args) -> int:
     return 0
 
 
+def cmd_sweep(args) -> int:
+    from .sweep import load_spec, run_sweep, write_results
+
+    if args.workers < 1:
+        raise SrrrPinError(f"--workers must be >= 1, got {args.workers}")
+    spec = load_spec(args.spec)
+    scheduler = "serial" if args.serial else args.scheduler
+    result = run_sweep(spec, scheduler, workers=args.workers, progress=True, source=str(args.spec))
+    paths = write_results(args.out, result)
+    print(f"wrote {paths[0]} and {paths[1]} ({len(result.designs)} designs on {result.scheduler}, "
+          f"{result.seconds:.2f} s)", file=sys.stderr)
+    print(f"{'design':40s} {'status':>7s} {'poses':>6s}  f1 min .. max (Hz)")
+    for r in result.results:
+        f1 = f"{r['freq_hz'][:, 0].min():9.3f} .. {r['freq_hz'][:, 0].max():9.3f}" if r["status"] == "ok" else ""
+        print(f"{r['name'][:40]:40s} {r['status']:>7s} {len(r['poses']):6d}  {f1}")
+    for r in result.failed:
+        print(f"srrr-pin: design {r['name']!r} failed: {r['error']}", file=sys.stderr)
+    return 1 if result.failed else 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="srrr-pin", description=__doc__.split("\n")[0])
     sub = parser.add_subparsers(dest="command", required=True)
@@ -189,6 +209,19 @@ def build_parser() -> argparse.ArgumentParser:
     _add_model_options(p)
     p.add_argument("--repeat", type=int, default=3, help="time each solution this many times, keep the fastest")
     p.set_defaults(func=cmd_reductions)
+
+    p = sub.add_parser("sweep", help="a design study on Dask: designs x a workspace grid or a pose file",
+                       description="Runs every design of SPEC.json (see srrr_pin.sweep) as a Dask task. "
+                                   "Exit status 0: all designs solved; 1: some failed (their errors in "
+                                   "DIR/designs.json, the others' results kept); 2: bad input.")
+    p.add_argument("spec", type=Path, metavar="SPEC.json", help="the sweep specification")
+    p.add_argument("--out", type=Path, required=True, metavar="DIR", help="writes DIR/results.csv, DIR/designs.json")
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="address of a running dask scheduler (default: a LocalCluster on this machine)")
+    g.add_argument("--serial", action="store_true", help="no Dask: solve the designs one after another here")
+    p.add_argument("--workers", type=int, default=2, help="LocalCluster workers (default 2)")
+    p.set_defaults(func=cmd_sweep)
     return parser
 
 

@@ -10,8 +10,9 @@ in their own axes, and only six modes are wanted.  So, on the same assembler:
    its end nodes statically, plus ``rod_modes`` fixed-interface modes, and the
    omitted interior modes leave a pose-independent residual-flexibility term H.
    The condensed model is an ordinary :class:`~srrr_pin.model.Model` with
-   66 + 12 k coordinates (90 for the default k = 2), assembled at every pose by
-   the one generic assembler with its cached plan and sparsity pattern.
+   66 + 12 k coordinates (66 for the default k = 0: the joint and platform
+   coordinates), assembled at every pose by the one generic assembler with its
+   cached plan and sparsity pattern.
 2. **Per pose**, the lowest ``q`` modes of the condensed (K, M) by subspace
    iteration warm-started from the previous poses' Ritz bases (extrapolated from
    the last two: poses visited as a serpentine over a grid are neighbours on a
@@ -23,9 +24,10 @@ in their own axes, and only six modes are wanted.  So, on the same assembler:
 3. **The residual correction**: the omitted interior modes change the eigenvalue
    equation to ``(K - lambda M - lambda^2 H) x = 0``; to first order the
    eigenvalues are those of ``Lambda - Lambda C Lambda`` with ``C = X^T H X`` over
-   the whole Ritz basis X (so a repeated pair is corrected as a pair and stays
-   repeated).  This takes the Craig-Bampton error in f1-f6 from about 2.5e-4 to
-   below 1e-6 at t = 10 (k = 2), or from 3e-3 to about 1e-5 with k = 0.
+   the wanted Ritz vectors and the rest of their cluster (so a repeated pair is
+   corrected as a pair and stays repeated).  Over the paper's Fig. 8 grids at
+   t = 10 this takes the error in f1-f6 from 3.3e-3 (static condensation) to
+   4e-5 with k = 0, and from 2.5e-4 to 3e-7 with k = 2.
 
 The accuracy against the exact solution is checked by the tests
 (``tests/test_fastpath.py``) and over whole maps by the benchmark.
@@ -39,12 +41,12 @@ from scipy.linalg import lapack
 
 from .assembly import assemble_matrices
 from .errors import SrrrPinError
-from .kinematics import stack_geometries
 from .modal import frequencies_hz
-from .model import set_pose
+from .model import pose_geometries, set_pose
 
-#: Fixed-interface modes kept per rod (a bending pair of each rod).
-DEFAULT_ROD_MODES = 2
+#: Fixed-interface modes kept per rod: none, the rods statically condensed, the residual
+#: correction carrying their inertia (4e-5 of the exact t = 10 solution; 2 modes: 3e-7).
+DEFAULT_ROD_MODES = 0
 #: Residual bound of subspace iteration (relative eigenvalue error ~ its square / relative gap).
 DEFAULT_TOL = 1e-4
 #: Largest relative residual correction accepted: beyond it the first-order expansion
@@ -103,7 +105,7 @@ def warm_subspace_iteration(K, M, X, n_modes: int, tol: float = DEFAULT_TOL, max
         if info != 0:
             return None, None, None, 0
         MX = YM[:, q:] @ Q  # M x of the Ritz vectors (K x = Y Q)
-        R = YM[:, :q] @ Q[:, :p] - MX[:, :p] * w[:p]  # the wanted pairs' residuals K x - theta M x
+        R = Y @ Q[:, :p] - MX[:, :p] * w[:p]  # the wanted pairs' residuals K x - theta M x
         Z, _ = lapack.dtrtrs(L, R, lower=1)
         X = Xb @ Q
         if np.max(np.einsum("ij,ij->j", Z, Z) / w[:p]) <= tol * tol:
@@ -261,9 +263,8 @@ class FastSolver:
         out = np.empty((len(poses), self.n_modes))
         for start in range(0, len(poses), chunk):
             batch = poses[start:start + chunk]
-            geometries = [set_pose(self.reduced, self.data, pose) for pose in batch]
             A = assemble_matrices(self.reduced, self.data, ("K", "M", "H"), dense=True,
-                                  geometry=stack_geometries(geometries))
+                                  geometry=pose_geometries(self.reduced, self.data, batch))
             W = np.empty((len(batch), self.q))
             X = np.empty((len(batch), self.reduced.n_dof, self.q))
             for i in range(len(batch)):

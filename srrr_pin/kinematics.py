@@ -140,8 +140,65 @@ class LimbAngles:
     theta3: float
 
 
+def limb_angles(poses, parameters: Parameters | None = None) -> np.ndarray:
+    """Joint angles of the four limbs at every pose, paper Eqs. (1)-(4), vectorised over the poses.
+
+    Parameters
+    ----------
+    poses : sequence of Pose
+    parameters : Parameters, optional
+
+    Returns
+    -------
+    ndarray, shape (len(poses), 4, 3)
+        Per pose and limb (theta_1, eta_2, eta_3) in rad (the paper's branch, knee away
+        from the wall).
+
+    Raises
+    ------
+    PoseError
+        For the first pose (in order) with a foot off the wall, not below the platform
+        plane, or out of reach; the message names the pose and its first such limb.
+    """
+    p = parameters or Parameters()
+    L1, L2, L3 = p.L_AB, p.L_BC, p.L_CD
+    R = np.array([pose.rotation for pose in poses]).reshape(-1, 3, 3)
+    o = np.array([pose.position for pose in poses], dtype=float).reshape(-1, 3)
+    feet = np.array([pose.feet_array for pose in poses]).reshape(-1, 4, 3)
+    signs = np.asarray(CORNER_SIGNS)  # (4, 2)
+    corners = np.column_stack([signs * p.platform_half_width, np.zeros(4)])
+    d = np.einsum("pji,pkj->pki", R, feet - o[:, None, :]) - corners  # R^T (D - o) - a, platform axes
+    l_ad = np.hypot(d[..., 0], d[..., 1])  # L_AiDi, Eq. (1)
+    height = -d[..., 2]  # H_i: the foot lies below the platform plane, towards the wall
+    l_bd = np.hypot(l_ad - L1, height)
+    off_wall = np.abs(feet[..., 2]) > WALL_TOLERANCE
+    on_axis = l_ad < 1e-9
+    above = height <= 0.0
+    out_of_reach = (l_bd > L2 + L3) | (l_bd < abs(L2 - L3))
+    bad = off_wall | on_axis | above | out_of_reach
+    if bad.any():
+        i, k = np.argwhere(bad)[0]
+        pose, limb = poses[i], LIMBS[k]
+        if off_wall[i, k]:
+            msg = f"foot is not on the wall plane z = 0 (z = {pose.feet[k][2]!r} m)"
+        elif on_axis[i, k]:
+            msg = "foot lies on the axis of joint A (limb direction undefined)"
+        elif above[i, k]:
+            msg = f"foot is not below the platform plane (height {height[i, k]:.6g} m along -w)"
+        else:
+            msg = (f"foot out of reach (|B{limb}D{limb}| = {l_bd[i, k]:.6g} m, the limb reaches "
+                   f"{abs(L2 - L3):.6g}..{L2 + L3:.6g} m)")
+        raise PoseError(f"pose {pose.name}, limb {limb}: {msg}", pose.name, limb)
+    theta1 = np.arctan2(signs[:, 1] * d[..., 1], signs[:, 0] * d[..., 0])
+    cos3 = np.clip((L2**2 + L3**2 - l_bd**2) / (2 * L2 * L3), -1.0, 1.0)
+    cosb = np.clip((L2**2 + l_bd**2 - L3**2) / (2 * L2 * l_bd), -1.0, 1.0)
+    eta3 = np.pi - np.arccos(cos3)  # Eq. (2)
+    eta2 = np.arctan2(height, l_ad - L1) - np.arccos(cosb)  # Eq. (4)
+    return np.stack([theta1, eta2, eta3], axis=-1)
+
+
 def inverse_kinematics(pose: Pose, parameters: Parameters | None = None) -> list:
-    """Joint angles of the four limbs, paper Eqs. (1)-(4).
+    """Joint angles of the four limbs, paper Eqs. (1)-(4) (:func:`limb_angles` of one pose).
 
     Returns
     -------
@@ -154,42 +211,7 @@ def inverse_kinematics(pose: Pose, parameters: Parameters | None = None) -> list
         If a foot is off the wall, not below the platform plane, or out of reach;
         the message names the pose and the limb.
     """
-    p = parameters or Parameters()
-    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = pose.rotation.tolist()
-    ox, oy, oz = pose.position
-    L1, L2, L3 = p.L_AB, p.L_BC, p.L_CD
-    w = p.platform_half_width
-    out = []
-    for limb, foot, (su, sv) in zip(LIMBS, pose.feet, CORNER_SIGNS):
-        fx, fy, fz = foot
-        if abs(fz) > WALL_TOLERANCE:
-            raise PoseError(f"pose {pose.name}, limb {limb}: foot is not on the wall plane z = 0 "
-                            f"(z = {fz!r} m)", pose.name, limb)
-        ex, ey, ez = fx - ox, fy - oy, fz - oz
-        # foot - A in platform coordinates: R^T (D - o) - a
-        du = r00 * ex + r10 * ey + r20 * ez - su * w
-        dv = r01 * ex + r11 * ey + r21 * ez - sv * w
-        dw = r02 * ex + r12 * ey + r22 * ez
-        l_ad = math.hypot(du, dv)  # L_AiDi, Eq. (1)
-        height = -dw  # H_i: the foot lies below the platform plane, towards the wall
-        if l_ad < 1e-9:
-            raise PoseError(f"pose {pose.name}, limb {limb}: foot lies on the axis of joint A "
-                            "(limb direction undefined)", pose.name, limb)
-        if height <= 0.0:
-            raise PoseError(f"pose {pose.name}, limb {limb}: foot is not below the platform plane "
-                            f"(height {height:.6g} m along -w)", pose.name, limb)
-        l_bd = math.hypot(l_ad - L1, height)
-        if l_bd > L2 + L3 or l_bd < abs(L2 - L3):
-            raise PoseError(f"pose {pose.name}, limb {limb}: foot out of reach "
-                            f"(|B{limb}D{limb}| = {l_bd:.6g} m, the limb reaches "
-                            f"{abs(L2 - L3):.6g}..{L2 + L3:.6g} m)", pose.name, limb)
-        theta1 = math.atan2(sv * dv, su * du)
-        cos3 = min(1.0, max(-1.0, (L2**2 + L3**2 - l_bd**2) / (2 * L2 * L3)))
-        cosb = min(1.0, max(-1.0, (L2**2 + l_bd**2 - L3**2) / (2 * L2 * l_bd)))
-        eta3 = math.pi - math.acos(cos3)  # Eq. (2)
-        eta2 = math.atan2(height, l_ad - L1) - math.acos(cosb)  # Eq. (4), knee away from the wall
-        out.append(LimbAngles(theta1, eta2, eta3))
-    return out
+    return [LimbAngles(*map(float, a)) for a in limb_angles([pose], parameters)[0]]
 
 
 def joint_index_q(pin_model, name: str) -> int:
@@ -227,17 +249,34 @@ def pinocchio_ids(pin_model) -> PinocchioIds:
     return PinocchioIds(joints, q_index, feet, tuple(int(i) for i in joints.ravel()))
 
 
-def configuration(pin_model, pose: Pose, angles, ids: PinocchioIds | None = None) -> np.ndarray:
-    """Pinocchio configuration q (free flyer + 12 revolute joints) of ``pose``."""
+def configurations(pin_model, poses, angles, ids: PinocchioIds | None = None) -> np.ndarray:
+    """Pinocchio configurations q (free flyer + 12 revolute joints) of ``poses``.
+
+    Parameters
+    ----------
+    poses : sequence of Pose
+    angles : array_like, shape (len(poses), 4, 3)
+        :func:`limb_angles`.
+
+    Returns
+    -------
+    ndarray, shape (len(poses), nq)
+    """
     import pinocchio as pin
 
     ids = ids or pinocchio_ids(pin_model)
-    q = pin.neutral(pin_model)
-    q[:3] = pose.position
-    quat = pin.Quaternion(pose.rotation)
-    q[3:7] = quat.coeffs()  # x, y, z, w
-    q[ids.q_index.ravel()] = [v for ang in angles for v in (ang.theta1, ang.theta2, ang.theta3)]
+    q = np.tile(pin.neutral(pin_model), (len(poses), 1))
+    q[:, :3] = [pose.position for pose in poses]
+    q[:, 3:7] = [pin.Quaternion(pose.rotation).coeffs() for pose in poses]  # x, y, z, w
+    q[:, ids.q_index.ravel()] = np.asarray(angles, dtype=float).reshape(len(poses), 12)
     return q
+
+
+def configuration(pin_model, pose: Pose, angles, ids: PinocchioIds | None = None) -> np.ndarray:
+    """Pinocchio configuration q of ``pose`` with ``angles`` (LimbAngles per limb, or an array (4, 3))."""
+    if not isinstance(angles, np.ndarray):
+        angles = np.array([[a.theta1, a.theta2, a.theta3] for a in angles])
+    return configurations(pin_model, [pose], angles[None], ids)[0]
 
 
 @dataclass(frozen=True)
@@ -273,6 +312,53 @@ def stack_geometries(geometries) -> LimbGeometry:
                           for f in ("origin", "rotation", "points", "axes", "rod_frames")))
 
 
+def limb_placements(pin_model, pin_data, q: np.ndarray, ids: PinocchioIds | None = None) -> tuple:
+    """``forwardKinematics`` + ``updateFramePlacements`` at q; the placements the rods are built on.
+
+    Returns
+    -------
+    joints : ndarray, shape (12, 4, 4)
+        ``oMi`` of the A, B, C joints of limbs 1..4 (homogeneous).
+    feet : ndarray, shape (4, 3)
+        ``oMf`` translations of the foot frames.
+    root : ndarray, shape (4, 4)
+        ``oMi`` of the free flyer (the platform).
+    """
+    import pinocchio as pin
+
+    ids = ids or pinocchio_ids(pin_model)
+    pin.forwardKinematics(pin_model, pin_data, q)
+    pin.updateFramePlacements(pin_model, pin_data)
+    oMi, oMf = pin_data.oMi, pin_data.oMf
+    return (np.array([oMi[i].homogeneous for i in ids.joint_list]), np.array([oMf[f].translation for f in ids.feet]),
+            oMi[1].homogeneous)
+
+
+def geometry_from_placements(joints, feet, root, poses) -> LimbGeometry:
+    """The :class:`LimbGeometry` of placements of :func:`limb_placements`, with a leading pose axis or not.
+
+    Raises
+    ------
+    PoseError
+        If a foot frame misses its pose's requested foot by more than ``FOOT_TOLERANCE``
+        (the first such pose and limb).
+    """
+    batch = root.shape[:-2]
+    H = joints.reshape(batch + (4, 3, 4, 4))
+    points = np.concatenate([H[..., :3, 3], feet[..., None, :]], axis=-2)
+    frames = np.ascontiguousarray(H[..., :3, :3])
+    # joint A turns about w; B and C about y of the limb frames (see urdf.py)
+    axes = frames[..., 1].copy()
+    axes[..., 0, :] = root[..., None, :3, 2]
+    wanted = np.array([pose.feet_array for pose in poses]).reshape(feet.shape)
+    miss = np.sqrt(((feet - wanted) ** 2).sum(axis=-1)).reshape(-1, 4)
+    if miss.max() > FOOT_TOLERANCE:
+        i, k = np.argwhere(miss > FOOT_TOLERANCE)[0]
+        raise PoseError(f"pose {poses[i].name}, limb {LIMBS[k]}: foot frame misses the requested foot by "
+                        f"{miss[i, k]:.3g} m", poses[i].name, LIMBS[k])
+    return LimbGeometry(root[..., :3, 3].copy(), root[..., :3, :3].copy(), points, axes, frames)
+
+
 def limb_geometry(pin_model, pin_data, q: np.ndarray, pose: Pose, ids: PinocchioIds | None = None) -> LimbGeometry:
     """``forwardKinematics`` + ``updateFramePlacements`` at q -> joint positions and axes.
 
@@ -281,27 +367,7 @@ def limb_geometry(pin_model, pin_data, q: np.ndarray, pose: Pose, ids: Pinocchio
     PoseError
         If a foot frame misses the requested foot by more than ``FOOT_TOLERANCE``.
     """
-    import pinocchio as pin
-
-    ids = ids or pinocchio_ids(pin_model)
-    pin.forwardKinematics(pin_model, pin_data, q)
-    pin.updateFramePlacements(pin_model, pin_data)
-    oMi, oMf = pin_data.oMi, pin_data.oMf
-    H = np.array([oMi[i].homogeneous for i in ids.joint_list]).reshape(4, 3, 4, 4)
-    points = np.empty((4, 4, 3))
-    points[:, :3] = H[:, :, :3, 3]
-    points[:, 3] = [oMf[f].translation for f in ids.feet]
-    frames = np.ascontiguousarray(H[:, :, :3, :3])
-    root = oMi[1].homogeneous
-    # joint A turns about w; B and C about y of the limb frames (see urdf.py)
-    axes = frames[:, :, :, 1].copy()
-    axes[:, 0] = root[:3, 2]
-    miss = np.sqrt(((points[:, 3] - pose.feet_array) ** 2).sum(axis=1))
-    if miss.max() > FOOT_TOLERANCE:
-        k = int(np.argmax(miss > FOOT_TOLERANCE))
-        raise PoseError(f"pose {pose.name}, limb {LIMBS[k]}: foot frame misses the requested foot by "
-                        f"{miss[k]:.3g} m", pose.name, LIMBS[k])
-    return LimbGeometry(root[:3, 3].copy(), root[:3, :3].copy(), points, axes, frames)
+    return geometry_from_placements(*limb_placements(pin_model, pin_data, q, ids), [pose])
 
 
 def read_poses(path, parameters: Parameters | None = None, check_reach: bool = True) -> list:

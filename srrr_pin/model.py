@@ -37,7 +37,14 @@ from .effects import (
     validate_effects,
 )
 from .errors import ModelFileError
-from .kinematics import Pose, configuration, inverse_kinematics, limb_geometry, pinocchio_ids
+from .kinematics import (
+    Pose,
+    configurations,
+    geometry_from_placements,
+    limb_angles,
+    limb_placements,
+    pinocchio_ids,
+)
 from .parameters import Parameters, parameters_from_dict
 from .urdf import build_pinocchio_model
 
@@ -265,12 +272,36 @@ def set_pose(model: Model, data: Data, pose: Pose):
     PoseError
         Unreachable pose (names the pose and the limb).
     """
-    angles = inverse_kinematics(pose, model.parameters)
-    q = configuration(model.pin_model, pose, angles, data.pin_ids)
-    geometry = limb_geometry(model.pin_model, data.pin_data, q, pose, data.pin_ids)
-    data.pose, data.q, data.geometry = pose, q, geometry
+    geometry, q = _geometries(model, data, [pose], batch=False)
+    data.pose, data.q, data.geometry = pose, q[0], geometry
     data.rod_gamma = data.K = data.M = data.freq_hz = data.modes = None
     return geometry
+
+
+def _geometries(model: Model, data: Data, poses, batch: bool = True) -> tuple:
+    """IK (vectorised) -> q -> Pinocchio placements per pose -> geometry (a batch, or one pose)."""
+    angles = limb_angles(poses, model.parameters)
+    q = configurations(model.pin_model, poses, angles, data.pin_ids)
+    placements = [limb_placements(model.pin_model, data.pin_data, qi, data.pin_ids) for qi in q]
+    if not batch:
+        return geometry_from_placements(*placements[0], poses), q
+    joints, feet, root = (np.array(x) for x in zip(*placements))
+    return geometry_from_placements(joints, feet, root, poses), q
+
+
+def pose_geometries(model: Model, data: Data, poses):
+    """The geometry of many poses at once (IK and geometry vectorised, Pinocchio per pose): a batch.
+
+    Same as :func:`set_pose` on each pose, stacked
+    (:func:`~srrr_pin.kinematics.stack_geometries`); ``data`` only lends its Pinocchio
+    workspace (its pose is left as it was).
+
+    Raises
+    ------
+    PoseError
+        The first unreachable pose (names it and the limb).
+    """
+    return _geometries(model, data, list(poses))[0]
 
 
 MODEL_FILE_KEYS = ("parameters", "elements_per_rod", "mass", "effects")

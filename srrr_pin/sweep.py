@@ -206,6 +206,16 @@ def expand(spec: dict, source: str = "spec") -> tuple:
     return out, settings
 
 
+def warm_up() -> str:
+    """Import what a task needs (run once on every worker before the designs are timed)."""
+    import os
+
+    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+    from . import fastpath, model, workspace  # noqa: F401
+
+    return "ready"
+
+
 def run_design(design: Design, settings: dict) -> dict:
     """Solve one design over the sweep's poses (a Dask task; also the serial path).
 
@@ -273,7 +283,8 @@ class SweepResult:
     scheduler : str
         ``'serial'``, ``'local:<workers>'`` or the scheduler address.
     seconds : float
-        Wall time (cluster start excluded).
+        Wall time of the designs (the start of a LocalCluster and the workers' first
+        imports excluded).
     """
 
     designs: list
@@ -336,6 +347,7 @@ def run_sweep(spec: dict, scheduler: str | None = None, workers: int = 2, proces
             client = Client(scheduler)
             label = scheduler
         try:
+            client.run(warm_up)  # imports on every worker, so that the sweep's time is the designs'
             t0 = time.perf_counter()
             futures = [client.submit(run_design, d, settings, key=f"srrr-design-{i}", pure=False)
                        for i, d in enumerate(designs)]

@@ -4,9 +4,9 @@ The feet stay where the named pose put them and the platform keeps its
 orientation; its centre o moves over a grid of x, y on the plane z (the paper:
 x, y in -0.1:0.1:0.01 on z = 0.35 m for ``paper1``, z = 0.40546 m for ``paper2``).
 
-Unreachable grid points are an error: the whole grid is checked by the inverse
-kinematics before anything is solved, and the first unreachable point is named
-with its limb, together with how many points are out of reach.  A map is never
+Unreachable grid points are an error: when a grid point is out of reach the whole
+grid is checked by the inverse kinematics, and the first unreachable point is
+named with its limb, together with how many points are out of reach.  A map is never
 returned with holes (choose a smaller ``--xy-range`` or another ``--z``).
 
 By default the poses are solved by the fast path (:mod:`srrr_pin.fastpath`),
@@ -182,7 +182,6 @@ def compute_map(model, pose: str = "paper1", xs=None, ys=None, z: float | None =
     if isinstance(rod_modes, bool) or not isinstance(rod_modes, (int, np.integer)) or rod_modes < 0:
         raise WorkspaceError(f"--rod-modes must be an integer >= 0, got {rod_modes!r}")
     poses = grid_poses(base, xs, ys, z)
-    check_reachable(poses, model.parameters)
     order = serpentine(len(xs), len(ys))
     ordered = [poses[i] for i in order]
     bar = None
@@ -191,20 +190,26 @@ def compute_map(model, pose: str = "paper1", xs=None, ys=None, z: float | None =
 
         bar = tqdm(total=len(poses), desc=f"map {pose}", unit="pose", file=sys.stderr)
     t0 = time.perf_counter()
-    if exact:
-        from .modal import compute_modes
-        from .model import set_pose
+    try:
+        if exact:
+            from .modal import compute_modes
+            from .model import set_pose
 
-        data = model.createData()
-        values = np.empty((len(poses), n_modes))
-        for i, p in enumerate(ordered):
-            set_pose(model, data, p)
-            values[i] = compute_modes(model, data, n_modes)[0]
-            if bar is not None:
-                bar.update(1)
-    else:
-        solver = FastSolver(model, n_modes, int(rod_modes))
-        values = solver.frequencies(ordered, chunk=32, progress=None if bar is None else bar.update)
+            data = model.createData()
+            values = np.empty((len(poses), n_modes))
+            for i, p in enumerate(ordered):
+                set_pose(model, data, p)
+                values[i] = compute_modes(model, data, n_modes)[0]
+                if bar is not None:
+                    bar.update(1)
+        else:
+            solver = FastSolver(model, n_modes, int(rod_modes))
+            values = solver.frequencies(ordered, chunk=64, progress=None if bar is None else bar.update)
+    except PoseError:
+        if bar is not None:
+            bar.close()
+        check_reachable(poses, model.parameters)  # names the first unreachable point and counts them
+        raise
     seconds = time.perf_counter() - t0
     if bar is not None:
         bar.close()
@@ -242,27 +247,30 @@ def read_map_csv(path) -> WorkspaceMap:
     return WorkspaceMap("", xs, ys, float(rows[0, 2]), rows[:, 3:].reshape(len(xs), len(ys), -1), "", 0.0)
 
 
-def plot_mode(wmap: WorkspaceMap, mode: int, ax=None):
-    """Filled contours of f_mode (Hz) over the grid, on ``ax`` (a new figure if None). Returns the figure."""
+def plot_mode(wmap: WorkspaceMap, mode: int, ax=None, title: str | None = None):
+    """f_mode (Hz) over the grid, one cell per grid point, on ``ax`` (a new figure if None). Returns the figure.
+
+    ``title`` replaces the default (pose, mode, plane and range).
+    """
     if ax is None:
         from matplotlib.figure import Figure
 
-        fig = Figure(figsize=(5.2, 4.2))
+        fig = Figure(figsize=(5.6, 4.4))
+        fig.subplots_adjust(left=0.14, right=0.98, bottom=0.12, top=0.92)
         ax = fig.subplots()
     fig = ax.figure
-    X, Y = np.meshgrid(wmap.xs, wmap.ys, indexing="ij")
     F = wmap.freq_hz[:, :, mode - 1]
-    if len(wmap.xs) > 1 and len(wmap.ys) > 1:
-        cs = ax.contourf(X, Y, F, levels=16, cmap="viridis")
-        ax.contour(X, Y, F, levels=cs.levels, colors="k", linewidths=0.3, alpha=0.5)
-    else:
-        cs = ax.scatter(X.ravel(), Y.ravel(), c=F.ravel(), cmap="viridis")
-    fig.colorbar(cs, ax=ax, label=f"f{mode} (Hz)")
+    dx = wmap.xs[1] - wmap.xs[0] if len(wmap.xs) > 1 else 0.01
+    dy = wmap.ys[1] - wmap.ys[0] if len(wmap.ys) > 1 else 0.01
+    extent = (wmap.xs[0] - dx / 2, wmap.xs[-1] + dx / 2, wmap.ys[0] - dy / 2, wmap.ys[-1] + dy / 2)
+    image = ax.imshow(F.T, origin="lower", extent=extent, cmap="viridis", interpolation="nearest", aspect="equal")
+    fig.colorbar(image, ax=ax, label=f"f{mode} (Hz)")
     ax.set_xlabel("x of o (m)")
     ax.set_ylabel("y of o (m)")
-    ax.set_aspect("equal")
-    ax.set_title(f"{wmap.pose + ': ' if wmap.pose else ''}f{mode}, z = {wmap.z:g} m "
-                 f"({F.min():.2f}..{F.max():.2f} Hz)", fontsize=9)
+    if title is None:
+        title = (f"{wmap.pose + ': ' if wmap.pose else ''}f{mode}, z = {wmap.z:g} m "
+                 f"({F.min():.2f}..{F.max():.2f} Hz)")
+    ax.set_title(title, fontsize=9)
     return fig
 
 
@@ -274,6 +282,6 @@ def write_map(out_dir, wmap: WorkspaceMap) -> list:
     for mode in range(1, wmap.n_modes + 1):
         fig = plot_mode(wmap, mode)
         path = out / f"f{mode}.png"
-        fig.savefig(path, dpi=110, bbox_inches="tight")
+        fig.savefig(path, dpi=110)
         paths.append(path)
     return paths

@@ -91,11 +91,12 @@ def test_mode_shapes_of_the_fast_path(model10):
     from srrr_pin.assembly import assemble
 
     K, M = assemble(fast.reduced, data)
-    # nearly M-orthonormal and with Rayleigh quotients near the corrected eigenvalues
+    # nearly M-orthonormal; their Rayleigh quotients in the condensed (K, M) lack the residual
+    # correction: upper bounds of the corrected frequencies, by about the correction (<= 0.5 %)
     G = phi.T @ (M @ phi)
     assert np.abs(G - np.eye(6)).max() < 1e-2
     rq = np.sqrt(np.einsum("ij,ij->j", phi, K @ phi) / np.diag(G)) / (2 * np.pi)
-    assert np.abs(rq / f - 1).max() < 1e-3
+    assert np.all(rq >= f * (1 - 1e-6)) and np.abs(rq / f - 1).max() < 5e-3
 
 
 def test_released_feet_fall_back_to_the_dense_solution():
@@ -108,3 +109,18 @@ def test_soft_rod_interior_is_refused_not_silently_wrong():
     model = build_model(elements_per_rod=10, effects=[RodStiffness("CD", 1e-4, span=(0.3, 0.7))])
     with pytest.raises(FastPathError, match="residual correction is .* use the exact path"):
         FastSolver(model, 6, rod_modes=0).frequencies([POSES[0]])
+
+
+def test_pose_geometries_are_set_pose_stacked(model10):
+    from srrr_pin import PoseError
+    from srrr_pin.kinematics import stack_geometries
+    from srrr_pin.model import pose_geometries
+
+    data = model10.createData()
+    batch = pose_geometries(model10, data, POSES)
+    single = stack_geometries([set_pose(model10, data, p) for p in POSES])
+    for field in ("origin", "rotation", "points", "axes", "rod_frames"):
+        assert np.array_equal(getattr(batch, field), getattr(single, field))
+    far = POSES[0].moved((0.0, 0.0, 0.8), "far")
+    with pytest.raises(PoseError, match="pose far, limb 1: foot out of reach"):
+        pose_geometries(model10, data, [POSES[1], far, POSES[2]])

@@ -1,56 +1,257 @@
-"""Benchmarks (not timed tests): ``python bench/run.py [--poses N]``.
+"""Benchmark (not a timed test): ``python bench/run.py`` (``make bench``), about five minutes.
 
-Per pose over the paper1 Fig. 8 grid (o on z = 0.35, x, y in -0.1:0.01:0.1, feet of
-paper1), t = 10: (a) OpenSeesPy build + eigen (6 modes), (b) our exact sparse path
-(set_pose + assemble + solve).  Prints ms per pose and the ratio, measured in this
-process, and the largest f1-f6 deviation between the two.
+Everything in ONE run on this machine, per pose over the paper1 Fig. 8 grid (o on
+z = 0.35 m, x, y in -0.1:0.1:0.01, feet of paper1: 441 poses), t = 10:
+
+(a)  OpenSeesPy build + eigen, built the way a user would for speed: the same beam
+     model (ElasticTimoshenkoBeam -cMass, rigid platform links from o, feet pinned)
+     with the ``Penalty`` constraint handler (1e14), eight modes asked of ARPACK and
+     the platform mass and inertia as one nodal mass at o (exact here: the platform
+     is not rotated on this grid);
+(a0) our reference builder as the tests use it (``fe_reference`` defaults:
+     ``Transformation`` handler, n + 6 modes, inertia as linked point masses), on a
+     subset of the grid, with the breakdown of what makes it slow;
+(b)  our exact sparse solution: set_pose + assemble + shift-invert (and the dense
+     LAPACK one that ``compute_modes`` uses below 1500 coordinates, on a subset);
+(c)  the fast path of ``srrr-pin map`` (``compute_map``: condensation, warm-started
+     subspace iteration, residual correction).
+
+It prints ms per pose (wall and CPU of this process), the ratios, the largest
+f1-f6 deviation of (c) from (a) and (b) (and, on the paper2 grid with its
+repeated pair, from the exact solution), peak memory, the whole-process time of
+``srrr-pin map`` for 441 poses minus that for one pose divided by 440, and the
+speed-up of a Dask sweep with two workers.  BLAS runs single-threaded
+(``OPENBLAS_NUM_THREADS=1`` unless set otherwise), as OpenSees' reference BLAS does.
 """
 
 from __future__ import annotations
 
-import argparse
-import time
+import os
 
-import numpy as np
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
 
-from srrr_pin import build_model, compute_modes, named_pose, set_pose
-from srrr_pin.fe_reference import reference_modes
+import argparse  # noqa: E402
+import platform  # noqa: E402
+import resource  # noqa: E402
+import subprocess  # noqa: E402
+import sys  # noqa: E402
+import tempfile  # noqa: E402
+import time  # noqa: E402
+import tracemalloc  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+from srrr_pin import build_model, named_pose, set_pose  # noqa: E402
+from srrr_pin.assembly import assemble  # noqa: E402
+from srrr_pin.fe_reference import reference_modes  # noqa: E402
+from srrr_pin.modal import frequencies_hz, solve_eigen  # noqa: E402
+from srrr_pin.workspace import DEFAULT_Z, compute_map, grid_poses, parse_range  # noqa: E402
+
+#: The user's OpenSees model: Penalty handler, 6 + 2 modes asked, nodal platform mass.
+COMPETENT = dict(constraints="Penalty", margin=2, platform_mass="nodal")
+#: What changes in the breakdown of the reference builder's time.
+BREAKDOWN = (
+    ("fe_reference default (Transformation, 12 modes, point masses)", {}),
+    ("  ... 6 + 2 modes instead of 12", dict(margin=2)),
+    ("  ... nodal platform mass instead of point masses", dict(platform_mass="nodal")),
+    ("  ... Penalty 1e14 instead of Transformation", dict(constraints="Penalty")),
+    ("  ... Penalty + 6 modes exactly (no margin)", dict(constraints="Penalty", margin=0, platform_mass="nodal")),
+    ("  ... Penalty + 6 + 2 modes + nodal mass = (a)", COMPETENT),
+)
 
 
-def grid_poses(limit=None):
-    base = named_pose("paper1")
-    xs = np.round(np.arange(-0.1, 0.1 + 1e-9, 0.01), 10)
-    poses = [base.moved((x, y, 0.35), f"x{x:+.2f}_y{y:+.2f}") for x in xs for y in xs]
-    return poses[:limit] if limit else poses
+class Clock:
+    """Wall and CPU time of a block, per item."""
+
+    def __enter__(self):
+        self.wall, self.cpu = time.perf_counter(), time.process_time()
+        return self
+
+    def __exit__(self, *exc):
+        self.wall = time.perf_counter() - self.wall
+        self.cpu = time.process_time() - self.cpu
+
+    def per(self, n):
+        return 1e3 * self.wall / n, 1e3 * self.cpu / n
+
+
+def grid(pose="paper1", step=0.01):
+    xs = parse_range(f"-0.1:0.1:{step}")
+    return grid_poses(named_pose(pose), xs, xs, DEFAULT_Z[pose])
+
+
+def opensees(model, poses, **options):
+    data = model.createData()
+    out = []
+    for pose in poses:
+        set_pose(model, data, pose)  # geometry only; OpenSees builds and solves its own model
+        out.append(reference_modes(model, data, 6, shapes=False, **options).freq_hz)
+    return np.array(out)
+
+
+def exact(model, poses, method):
+    data = model.createData()
+    out = []
+    for pose in poses:
+        set_pose(model, data, pose)
+        K, M = assemble(model, data)
+        out.append(frequencies_hz(solve_eigen(K, M, 6, method)[0]))
+    return np.array(out)
+
+
+def dev(a, b):
+    return float(np.abs(np.asarray(a) / np.asarray(b) - 1).max())
+
+
+def map_process(out_dir, xy_range):
+    """Whole-process wall time of ``srrr-pin map --pose paper1`` (the console script's code) and its exit."""
+    cmd = [sys.executable, "-m", "srrr_pin.cli", "map", "--pose", "paper1", "--out", out_dir,
+           f"--xy-range={xy_range}"]
+    t0 = time.perf_counter()
+    done = subprocess.run(cmd, capture_output=True, text=True)
+    seconds = time.perf_counter() - t0
+    if done.returncode != 0:
+        raise RuntimeError(f"{' '.join(cmd)} failed: {done.stderr}")
+    return seconds
+
+
+def _spin(n):
+    s = 0
+    for i in range(n):
+        s += i * i
+    return s
+
+
+def parallel_control(n=4_000_000):
+    """Speed-up of two plain Python processes on this machine now (what two Dask workers can get at most)."""
+    import multiprocessing as mp
+
+    t0 = time.perf_counter()
+    _spin(n)
+    _spin(n)
+    serial = time.perf_counter() - t0
+    with mp.get_context("spawn").Pool(2) as pool:
+        pool.map(_spin, [1000, 1000])  # started
+        t0 = time.perf_counter()
+        pool.map(_spin, [n, n])
+        parallel = time.perf_counter() - t0
+    return serial / parallel
+
+
+def sweep_spec(designs):
+    diameters = np.linspace(0.060, 0.080, designs)
+    return {"base": {"elements_per_rod": 10},
+            "designs": [{"name": f"D={d:.4f}", "parameters": {"rod_outer_diameter": float(d),
+                                                              "rod_inner_diameter": float(d - 0.016)}}
+                        for d in diameters],
+            "grid": {"pose": "paper1", "xy_range": "-0.1:0.1:0.01"}}
 
 
 def main():
-    ap = argparse.ArgumentParser(description=__doc__)
-    ap.add_argument("--poses", type=int, default=60, help="number of grid poses (441 = the whole grid)")
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--subset", type=int, default=7, help="every N-th grid pose for the slow variants (default 7)")
+    ap.add_argument("--designs", type=int, default=8, help="designs of the Dask sweep (default 8)")
+    ap.add_argument("--quick", action="store_true", help="a coarse 5 x 5 grid instead of 21 x 21 (smoke test)")
     args = ap.parse_args()
-    poses = grid_poses(args.poses)
+
+    from importlib.metadata import version
+
+    step = 0.05 if args.quick else 0.01
+    poses = grid("paper1", step)
+    n = len(poses)
+    subset = poses[::args.subset]
     model = build_model(elements_per_rod=10)
-    data = model.createData()
+    print(f"machine: {os.cpu_count()} cores, {platform.machine()} {platform.system()}, python "
+          f"{platform.python_version()}, numpy {np.__version__}, OpenSeesPy {version('openseespy')}, "
+          f"OPENBLAS_NUM_THREADS={os.environ['OPENBLAS_NUM_THREADS']}, load average "
+          f"{', '.join(f'{v:.1f}' for v in os.getloadavg())}")
+    print(f"grid: paper1 Fig. 8, {n} poses (z = 0.35 m, x, y in -0.1:0.1:{step}), t = 10, {model.n_dof} coordinates")
 
+    # whole-process time of the map command first (a fresh process each; before this one grows)
+    with tempfile.TemporaryDirectory() as tmp:
+        one = min(map_process(f"{tmp}/one", "0:0:0.01") for _ in range(2))
+        full = min(map_process(f"{tmp}/full", f"-0.1:0.1:{step}") for _ in range(2))
+    map_rss = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
+
+    rows = []
+    with Clock() as c:
+        f_a = opensees(model, poses, **COMPETENT)
+    rows.append(("(a)  OpenSeesPy build + eigen, as a user would (Penalty, 6+2 modes, nodal mass)", n, c.per(n)))
+    a_ms = c.per(n)
+    with Clock() as c:
+        f_a0 = opensees(model, subset)
+    rows.append((f"(a0) OpenSeesPy, fe_reference defaults ({len(subset)} poses)", len(subset), c.per(len(subset))))
+    with Clock() as c:
+        f_b = exact(model, poses, "sparse")
+    rows.append(("(b)  srrr-pin exact: set_pose + assemble + shift-invert", n, c.per(n)))
+    with Clock() as c:
+        f_bd = exact(model, subset, "dense")
+    rows.append((f"(b') srrr-pin exact, dense LAPACK ({len(subset)} poses)", len(subset), c.per(len(subset))))
+    with Clock() as c:
+        wmap = compute_map(model, "paper1", parse_range(f"-0.1:0.1:{step}"), None, 0.35)
+    f_c = wmap.freq_hz.reshape(n, -1)
+    rows.append(("(c)  srrr-pin fast path (srrr-pin map: condensation, IK, solution)", n, c.per(n)))
+    tracemalloc.start()
+    compute_map(model, "paper1", parse_range(f"-0.1:0.1:{step}"), None, 0.35)
+    traced = tracemalloc.get_traced_memory()[1] / 2**20
+    tracemalloc.stop()
+
+    print(f"\n{'':86s}{'wall ms':>9s}{'CPU ms':>9s}{'(a)/x wall':>12s}{'(a)/x CPU':>11s}")
+    for label, _, (wall, cpu) in rows:
+        print(f"{label:86s}{wall:9.2f}{cpu:9.2f}{a_ms[0] / wall:11.1f}x{a_ms[1] / cpu:10.1f}x")
+    print(f"fast path vs exact sparse: {rows[2][2][0] / rows[-1][2][0]:.1f}x wall, "
+          f"{rows[2][2][1] / rows[-1][2][1]:.1f}x CPU")
+
+    print("\naccuracy, largest |f / f_ref - 1| over f1-f6 of every pose")
+    print(f"  (c) fast vs (b) exact:         {dev(f_c, f_b):.2e}")
+    print(f"  (c) fast vs (a) OpenSeesPy:    {dev(f_c, f_a):.2e}")
+    print(f"  (b) exact vs (a) OpenSeesPy:   {dev(f_b, f_a):.2e}")
+    print(f"  (b) exact vs (a0) fe_reference: {dev(f_b[::args.subset], f_a0):.2e}")
+    print(f"  (b) sparse vs (b') dense:      {dev(f_b[::args.subset], f_bd):.2e}")
+    centre = n // 2
+    print(f"  paper1 centre f6/f5 - 1: exact {f_b[centre, 5] / f_b[centre, 4] - 1:.1e}, "
+          f"fast {f_c[centre, 5] / f_c[centre, 4] - 1:.1e}")
+    p2 = grid("paper2", step)
+    f_b2 = exact(model, p2, "sparse")
+    f_c2 = compute_map(model, "paper2", parse_range(f"-0.1:0.1:{step}"), None, DEFAULT_Z["paper2"]).freq_hz
+    f_c2 = f_c2.reshape(len(p2), -1)
+    print(f"  paper2 grid, (c) fast vs (b) exact: {dev(f_c2, f_b2):.2e}; centre f2/f1 - 1: exact "
+          f"{f_b2[centre, 1] / f_b2[centre, 0] - 1:.1e}, fast {f_c2[centre, 1] / f_c2[centre, 0] - 1:.1e}")
+
+    print("\nmemory")
+    print(f"  peak RSS of the srrr-pin map process ({n} poses): {map_rss:.0f} MB")
+    print(f"  peak traced allocations of the fast map in this process: {traced:.1f} MB")
+    print("\nwhole process, srrr-pin map --pose paper1 (a fresh python each, pictures included)")
+    print(f"  {n} poses: {full:.2f} s; 1 pose: {one:.2f} s; (full - one) / {n - 1} = "
+          f"{1e3 * (full - one) / (n - 1):.2f} ms/pose ({a_ms[0] / (1e3 * (full - one) / (n - 1)):.1f}x (a) wall)")
+
+    print("\nwhy fe_reference's default is slow (OpenSeesPy, " f"{len(subset)} poses)")
+    base = None
+    for label, options in BREAKDOWN:
+        with Clock() as c:
+            f = opensees(model, subset, **options)
+        wall = c.per(len(subset))[0]
+        base = base or wall
+        print(f"  {label:66s}{wall:9.2f} ms/pose {base / wall:6.1f}x   dev vs exact {dev(f, f_b[::args.subset]):.1e}")
+
+    from srrr_pin.sweep import run_sweep
+
+    spec = sweep_spec(2 if args.quick else args.designs)
+    serial = run_sweep(spec, "serial")
     t0 = time.perf_counter()
-    ours = []
-    for pose in poses:
-        set_pose(model, data, pose)
-        ours.append(compute_modes(model, data, 6)[0])
-    t_ours = (time.perf_counter() - t0) / len(poses)
-
-    t0 = time.perf_counter()
-    ref = []
-    for pose in poses:
-        set_pose(model, data, pose)  # geometry only; OpenSees builds and solves its own model
-        ref.append(reference_modes(model, data, 6, shapes=False).freq_hz)
-    t_ref = (time.perf_counter() - t0) / len(poses)
-
-    dev = np.abs(np.array(ours) / np.array(ref) - 1).max()
-    print(f"poses: {len(poses)} (paper1 Fig. 8 grid, z = 0.35), t = 10, {model.n_dof} coordinates")
-    print(f"(a) OpenSeesPy build + eigen : {1e3 * t_ref:8.2f} ms/pose")
-    print(f"(b) srrr-pin exact           : {1e3 * t_ours:8.2f} ms/pose   ({t_ref / t_ours:5.2f}x OpenSeesPy)")
-    print(f"max |f1-f6 (b) / (a) - 1|    : {dev:.2e}")
+    parallel = run_sweep(spec, workers=2)
+    total = time.perf_counter() - t0
+    same = all(np.array_equal(a["freq_hz"], b["freq_hz"]) for a, b in zip(serial.results, parallel.results))
+    control = parallel_control()
+    print(f"\nDask sweep: {len(serial.designs)} designs (rod diameters) x {n} poses, fast path")
+    print(f"  serial {serial.seconds:.2f} s; LocalCluster of 2 worker processes {parallel.seconds:.2f} s "
+          f"(+ {total - parallel.seconds:.2f} s to start it, import on the workers and stop it): speed-up "
+          f"{serial.seconds / parallel.seconds:.2f}x ({serial.seconds / total:.2f}x with the start); "
+          f"results identical: {same}")
+    print(f"  control: two plain Python processes run {control:.2f}x faster than one after the other on this "
+          f"machine right now (load average {', '.join(f'{v:.1f}' for v in os.getloadavg())})")
+    print(f"\npeak RSS of this benchmark process: {resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.0f} MB")
 
 
 if __name__ == "__main__":

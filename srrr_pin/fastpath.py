@@ -16,18 +16,20 @@ in their own axes, and only six modes are wanted.  So, on the same assembler:
 2. **Per pose**, the lowest ``q`` modes of the condensed (K, M) by subspace
    iteration warm-started from the previous poses' Ritz bases (extrapolated from
    the last two: poses visited as a serpentine over a grid are neighbours on a
-   line), iterated until every wanted pair has
-   the residual bound ``sqrt(r^T K^-1 r / theta) <= tol`` (r = K x - theta M x,
-   x mass-normalised: the relative eigenvalue error is of order its square).  The
-   first pose, a pose where K has no Cholesky factor (released feet) and one that
-   has not converged after ``max_iter`` iterations are solved densely instead.
+   line), iterated until every wanted pair has the residual bound
+   ``sqrt(r^T K^-1 r / theta) <= tol`` (r = K x - theta M x, x mass-normalised:
+   the relative eigenvalue error is of order its square).  The first pose, a pose
+   where K has no Cholesky factor (released feet) and one that has not converged
+   after ``max_iter`` iterations are solved densely instead.  The poses' geometry
+   (:func:`srrr_pin.model.pose_geometries`) and matrices are computed for a chunk
+   of poses at once.
 3. **The residual correction**: the omitted interior modes change the eigenvalue
    equation to ``(K - lambda M - lambda^2 H) x = 0``; to first order the
    eigenvalues are those of ``Lambda - Lambda C Lambda`` with ``C = X^T H X`` over
    the wanted Ritz vectors and the rest of their cluster (so a repeated pair is
    corrected as a pair and stays repeated).  Over the paper's Fig. 8 grids at
    t = 10 this takes the error in f1-f6 from 3.3e-3 (static condensation) to
-   4e-5 with k = 0, and from 2.5e-4 to 3e-7 with k = 2.
+   1e-5 with k = 0, and from 2.5e-4 to 3e-7 with k = 2.
 
 The accuracy against the exact solution is checked by the tests
 (``tests/test_fastpath.py``) and over whole maps by the benchmark.
@@ -45,7 +47,7 @@ from .modal import frequencies_hz
 from .model import pose_geometries, set_pose
 
 #: Fixed-interface modes kept per rod: none, the rods statically condensed, the residual
-#: correction carrying their inertia (4e-5 of the exact t = 10 solution; 2 modes: 3e-7).
+#: correction carrying their inertia (1e-5 of the exact t = 10 solution; 2 modes: 3e-7).
 DEFAULT_ROD_MODES = 0
 #: Residual bound of subspace iteration (relative eigenvalue error ~ its square / relative gap).
 DEFAULT_TOL = 1e-4

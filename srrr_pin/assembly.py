@@ -22,6 +22,7 @@ in ``data.assembly_plan`` (built at the first assembly of a :class:`~srrr_pin.mo
 
 from __future__ import annotations
 
+import threading
 from collections import OrderedDict
 from dataclasses import dataclass
 
@@ -41,6 +42,22 @@ from .parameters import ROD_NAMES
 #: How many sparsity patterns :func:`assemble_terms` keeps (one or two per model in use).
 PATTERN_CACHE_SIZE = 32
 _PATTERNS: OrderedDict = OrderedDict()
+_CACHE_LOCK = threading.Lock()  # the caches are shared by threads (e.g. Dask workers in one process)
+
+
+def _cached(cache: OrderedDict, key, build):
+    """``cache[key]``, built by ``build()`` on a miss; least recently used entries beyond the size dropped."""
+    with _CACHE_LOCK:
+        hit = cache.get(key)
+        if hit is not None:
+            cache.move_to_end(key)
+            return hit
+    value = build()
+    with _CACHE_LOCK:
+        cache[key] = value
+        while len(cache) > PATTERN_CACHE_SIZE:
+            cache.popitem(last=False)
+    return value
 
 
 def rotate_blocks(local: np.ndarray, rotation: np.ndarray, vectors: int | None = None) -> np.ndarray:
@@ -106,10 +123,10 @@ def _pattern(n: int, count: int, col_sets: list, owners: list):
     """
     key = (n, count, tuple(c.shape for c in col_sets), b"".join(c.tobytes() for c in col_sets),
            b"".join(o.tobytes() for o in owners))
-    hit = _PATTERNS.get(key)
-    if hit is not None:
-        _PATTERNS.move_to_end(key)
-        return hit
+    return _cached(_PATTERNS, key, lambda: _build_pattern(n, count, col_sets, owners))
+
+
+def _build_pattern(n: int, count: int, col_sets: list, owners: list):
     rows = np.concatenate([np.repeat(c, c.shape[1], axis=1).ravel() for c in col_sets]).astype(np.int64)
     cols = np.concatenate([np.tile(c, (1, c.shape[1])).ravel() for c in col_sets]).astype(np.int64)
     owner = np.concatenate([np.repeat(o, c.shape[1] ** 2) for c, o in zip(col_sets, owners)]).astype(np.int64)
@@ -127,11 +144,7 @@ def _pattern(n: int, count: int, col_sets: list, owners: list):
         indptr.append(np.searchsorted(u // n, np.arange(n + 1)).astype(np.int32))
     half = np.full(2 * entries, 0.5)
     to_sparse = sp.csr_matrix((half, (slot.ravel(), e2)), shape=(int(bounds[-1]), entries))
-    hit = (indices, indptr, bounds, to_sparse)
-    _PATTERNS[key] = hit
-    if len(_PATTERNS) > PATTERN_CACHE_SIZE:
-        _PATTERNS.popitem(last=False)
-    return hit
+    return indices, indptr, bounds, to_sparse
 
 
 _DENSE_PLANS: OrderedDict = OrderedDict()
@@ -146,10 +159,10 @@ def _dense_plan(n: int, col_sets: list, owners: list) -> list:
     """
     key = (n, tuple(c.shape for c in col_sets), b"".join(c.tobytes() for c in col_sets),
            b"".join(o.tobytes() for o in owners))
-    hit = _DENSE_PLANS.get(key)
-    if hit is not None:
-        _DENSE_PLANS.move_to_end(key)
-        return hit
+    return _cached(_DENSE_PLANS, key, lambda: _build_dense_plan(n, col_sets, owners))
+
+
+def _build_dense_plan(n: int, col_sets: list, owners: list) -> list:
     plan = []
     for b, (cols, owner) in enumerate(zip(col_sets, owners)):
         subsets = []  # [terms, used entries, index arrays]
@@ -164,9 +177,6 @@ def _dense_plan(n: int, col_sets: list, owners: list) -> list:
             else:
                 subsets.append([[j], set(idx.tolist()), [idx]])
         plan.extend((b, np.array(terms), np.concatenate(idx)) for terms, _, idx in subsets)
-    _DENSE_PLANS[key] = plan
-    if len(_DENSE_PLANS) > PATTERN_CACHE_SIZE:
-        _DENSE_PLANS.popitem(last=False)
     return plan
 
 

@@ -63,10 +63,11 @@ ACCEPT_BIC = 10.0
 #: After the first step, candidates are fitted only if the screen predicts they explain
 #: at least this fraction of the remaining frequency residual.
 SCREEN_MIN = 0.05
-#: Pairs screened together: the best PAIRS_FITTED pairs are fitted if they leave less than
-#: PAIR_GAIN times the frequency residual the best single candidate leaves.
-PAIRS_FITTED = 2
-PAIR_GAIN = 0.5
+#: Pairs of effects are fitted among the PAIR_SOURCES best fitted single candidates of a step.
+PAIR_SOURCES = 4
+#: From the second step on, the SWAP_SOURCES best new candidates are also tried in place of
+#: each selected effect.
+SWAP_SOURCES = 2
 #: Elements per rod of the calibration model: t = 2 is within 0.06 % of t = 10 in f1-f6
 #: (below the usual 0.3 % measurement noise) at a third of the cost of t = 3.
 CALIBRATION_ELEMENTS = 2
@@ -331,6 +332,8 @@ class Evaluator:
         self._cache = None
         self.sigma_f = 0.01
         self.sigma_s = 0.03
+        #: Whether residuals include the shapes (off in the frequency-only first stage of a fit).
+        self.use_shapes = True
 
     def model(self, x):
         return build_model(self.parameters, self.fixed_effects + self.spec.effects(x), self.elements)
@@ -358,13 +361,19 @@ class Evaluator:
         return out
 
     def pair(self, x, names=None) -> dict:
-        """Pairing of every pose's measured modes at ``x``."""
+        """Pairing of every pose's measured modes at ``x`` (cached with the modal solution)."""
         states = self.modal(x)
+        cache = self._pairing_cache if getattr(self, "_pairing_cache_key", None) == self._cache_key else {}
+        self._pairing_cache_key, self._pairing_cache = self._cache_key, cache
         out = {}
         for name in names or self.poses:
+            if name in cache:
+                out[name] = cache[name]
+                continue
             w, st = self.poses[name], states[name]
             K = w.n_model
-            out[name] = pair_modes(w.freq, st.f[:K], w.shapes, st.A[:, :K] if w.shapes is not None else None)
+            out[name] = cache[name] = pair_modes(w.freq, st.f[:K], w.shapes,
+                                                 st.A[:, :K] if w.shapes is not None else None)
         return out
 
     # --- residuals -----------------------------------------------------------------------------
@@ -391,12 +400,16 @@ class Evaluator:
             out[name] = (fr, shape_res, macs)
         return out
 
-    def residual(self, z, pairing, names=None) -> np.ndarray:
+    def residual(self, z, pairing=None, names=None) -> np.ndarray:
+        """Weighted residuals at ``z``; ``pairing=None`` pairs the modes at ``z`` itself."""
         x = self.spec.to_x(z)
+        if pairing is None:
+            pairing = self.pair(x, names)
         chunks = []
         for fr, shape_res, _ in self.parts(x, pairing, names).values():
             chunks.append(fr / self.sigma_f)
-            chunks.extend(r / self.sigma_s for r in shape_res if r is not None)
+            if self.use_shapes:
+                chunks.extend(r / self.sigma_s for r in shape_res if r is not None)
         return np.concatenate(chunks) if chunks else np.zeros(0)
 
     def derivative_matrices(self, x, name):
@@ -414,9 +427,11 @@ class Evaluator:
             out.append((dK / h, dM / h))
         return out
 
-    def jacobian(self, z, pairing, names=None) -> np.ndarray:
+    def jacobian(self, z, pairing=None, names=None) -> np.ndarray:
         x = self.spec.to_x(z)
         names = list(names or self.poses)
+        if pairing is None:
+            pairing = self.pair(x, names)
         return self.jacobian_from(x, pairing, {n: self.derivative_matrices(x, n) for n in names}, names)
 
     def jacobian_from(self, x, pairing, derivatives: dict, names) -> np.ndarray:
@@ -452,7 +467,7 @@ class Evaluator:
                     dphi[i, :, c] = st.Phi @ coef
             df = dlam / (8 * np.pi**2 * np.maximum(st.f[idx], 1e-12))
             rows.append(np.array([df[:, pos[k]] / w.freq[j] for j, k in enumerate(pr.index)]) / self.sigma_f)
-            if w.shapes is None:
+            if w.shapes is None or not self.use_shapes:
                 continue
             for j, g in enumerate(pr.groups):
                 mask = ~np.isnan(w.shapes[j])
@@ -471,18 +486,25 @@ class Evaluator:
                 rows.append(J / self.sigma_s)
         return np.vstack(rows) if rows else np.zeros((0, 0))
 
+    def shape_dofs(self, pairing, name) -> list:
+        """Per measured mode: the degrees of freedom of its shape residual (valid components - group size)."""
+        w, pr = self.poses[name], pairing[name]
+        if w.shapes is None:
+            return []
+        return [max(int((~np.isnan(w.shapes[j])).sum()) - len(g), 1) for j, g in enumerate(pr.groups)]
+
     def counts(self, pairing, names=None):
-        """(N_f, N_s): frequency residuals and effective shape residual components."""
-        n_f = n_s = 0
+        """(N_f, N_s, N_c): frequencies, shape residual components (degrees of freedom), measured shapes."""
+        n_f = n_s = n_c = 0
         for name in names or self.poses:
-            w, pr = self.poses[name], pairing[name]
+            w = self.poses[name]
             n_f += len(w.freq)
             if w.shapes is not None:
-                for j, g in enumerate(pr.groups):
-                    n_valid = int((~np.isnan(w.shapes[j])).sum())
-                    if n_valid:
-                        n_s += n_valid - len(g)
-        return n_f, n_s
+                for j, d in enumerate(self.shape_dofs(pairing, name)):
+                    if (~np.isnan(w.shapes[j])).any():
+                        n_s += d
+                        n_c += 1
+        return n_f, n_s, n_c
 
 
 # ---------------------------------------------------------------------------------------------
@@ -500,7 +522,10 @@ class Metrics:
     sse_f, sse_s : float
         Sums of squared relative frequency errors and of shape residuals (1 - MAC).
     n_f, n_s : int
-        Number of frequency residuals and of effective shape residual components.
+        Number of frequencies and of shape residual components (their degrees of
+        freedom: white measurement noise on every sensor component).
+    n_c : int
+        Number of measured shapes.
     per_pose : dict
         pose -> {"freq_error_pct": [...], "mac": [...], "model_mode": [...]}.
     """
@@ -513,12 +538,16 @@ class Metrics:
     n_f: int
     n_s: int
     per_pose: dict = field(default_factory=dict)
+    n_c: int = 0
 
     def summary(self) -> dict:
         return {"freq_rms_pct": self.freq_rms_pct, "freq_max_pct": self.freq_max_pct, "mac_mean": self.mac_mean}
 
     def log_likelihood_score(self) -> float:
-        """N_f ln(SSE_f / N_f) + N_s ln(SSE_s / N_s): -2 log L with the noise variances profiled out."""
+        """N_f ln(SSE_f / N_f) + N_s ln(SSE_s / N_s): -2 log L with the noise variances profiled out.
+
+        SSE_s / N_s is the shape noise variance per component.
+        """
         out = self.n_f * math.log(max(self.sse_f, 1e-300) / self.n_f)
         if self.n_s:
             out += self.n_s * math.log(max(self.sse_s, 1e-300) / self.n_s)
@@ -540,9 +569,9 @@ def metrics(evaluator: Evaluator, x, pairing, names=None) -> Metrics:
                           "mac": None if macs is None else [None if np.isnan(m) else float(m) for m in macs],
                           "model_mode": [k + 1 for k in pairing[name].index]}
     fr = np.concatenate(fr_all)
-    n_f, n_s = evaluator.counts(pairing, names)
+    n_f, n_s, n_c = evaluator.counts(pairing, names)
     return Metrics(float(100 * np.sqrt(np.mean(fr**2))), float(100 * np.abs(fr).max()),
-                   float(np.mean(macs_all)) if macs_all else None, float(fr @ fr), sse_s, n_f, n_s, per_pose)
+                   float(np.mean(macs_all)) if macs_all else None, float(fr @ fr), sse_s, n_f, n_s, per_pose, n_c)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -608,7 +637,7 @@ def _neutral_z(p: Param) -> float:
         return p.to_z(p.upper)
     if p.sign > 0:
         return p.to_z(p.lower)
-    if p.key in ("factor", "E_factor", "density_factor"):
+    if p.key in ("factor", "EA_factor", "GJ_factor", "E_factor", "density_factor"):
         return p.to_z(1.0)
     return p.to_z(p.x0)
 
@@ -653,25 +682,46 @@ def _start_values(ev: Evaluator, names, n_new: int | None = None, n_grid: int = 
     return best
 
 
-def fit_spec(ev: Evaluator, names=None, x0=None, max_outer: int = 4, max_nfev: int = 20,
+def fit_spec(ev: Evaluator, names=None, x0=None, max_outer: int = 6, max_nfev: int | None = None,
              estimate_noise: bool = True, n_new: int | None = None) -> Fit:
     """Identify the parameters of ``ev.spec`` on poses ``names`` (default: all).
 
     ``x0`` given: start there.  Otherwise start from ``ev.x_ref`` with the last
     ``n_new`` parameters (default: the last candidate's) scanned from weak to strong.
+
+    With shapes, by continuation: first on the frequencies alone (smooth in the
+    parameters), then on frequencies and shapes from there; shape residuals have
+    barriers where modes veer and mix, which would stop a fit started far away.
     """
+    if ev.use_shapes and ev.measured.has_shapes and ev.spec.params:
+        ev.use_shapes = False
+        try:
+            first = _fit_stage(ev, names, x0, max_outer, max_nfev, estimate_noise, n_new)
+        finally:
+            ev.use_shapes = True
+        return _fit_stage(ev, names, first.x, max_outer, max_nfev, estimate_noise, n_new)
+    return _fit_stage(ev, names, x0, max_outer, max_nfev, estimate_noise, n_new)
+
+
+def _fit_stage(ev: Evaluator, names, x0, max_outer, max_nfev, estimate_noise, n_new) -> Fit:
     names = list(names or ev.poses)
     spec = ev.spec
+    if max_nfev is None:
+        max_nfev = 15 + 10 * len(spec.params)
     x = _start_values(ev, names, n_new) if x0 is None else np.asarray(x0, dtype=float)
     lo, hi = spec.bounds_z()
     z = np.clip(spec.to_z(x), lo + 1e-9, hi - 1e-9) if spec.params else np.zeros(0)
     pairing = ev.pair(spec.to_x(z), names)
+    # natural scales: one unit of log for log-parameters, 5 cm for offsets (a column-norm
+    # scaling would blow up the steps of a parameter whose effect has vanished)
+    scale = np.array([1.0 if p.log else 0.05 for p in spec.params])
     if estimate_noise:
         _update_sigma(ev, spec.to_x(z), pairing, names, len(z))
     for _ in range(max_outer if spec.params else 0):
-        res = least_squares(lambda zz, pr=pairing: ev.residual(zz, pr, names), z,
-                            jac=lambda zz, pr=pairing: ev.jacobian(zz, pr, names),
-                            bounds=(lo, hi), method="trf", x_scale="jac", max_nfev=max_nfev,
+        # modes are re-paired at every evaluation: they follow their shapes when they cross
+        res = least_squares(lambda zz: ev.residual(zz, None, names), z,
+                            jac=lambda zz: ev.jacobian(zz, None, names),
+                            bounds=(lo, hi), method="trf", x_scale=scale, max_nfev=max_nfev,
                             xtol=1e-6, ftol=1e-6, gtol=1e-8)
         z_new = res.x
         new_pairing = ev.pair(spec.to_x(z_new), names)
@@ -713,7 +763,7 @@ def cross_validate(ev: Evaluator, full: Fit, folds, refit: str = "gauss-newton")
     training poses there (the usual approximate leave-out, exact for a model linear
     in its parameters); ``refit='full'`` runs the whole least-squares fit per fold.
     """
-    per_pose, fr, macs, sse_s, n_f, n_s = {}, [], [], 0.0, 0, 0
+    per_pose, fr, macs, sse_s, n_f, n_s, n_c = {}, [], [], 0.0, 0, 0, 0
     ev.sigma_f, ev.sigma_s = full.sigma_f, full.sigma_s
     spec = full.spec
     if spec.params and refit == "gauss-newton":
@@ -743,10 +793,11 @@ def cross_validate(ev: Evaluator, full: Fit, folds, refit: str = "gauss-newton")
         sse_s += m.sse_s
         n_f += m.n_f
         n_s += m.n_s
+        n_c += m.n_c
     ev.sigma_f, ev.sigma_s = full.sigma_f, full.sigma_s
     fr = np.array(fr)
     return Metrics(float(100 * np.sqrt(np.mean(fr**2))), float(100 * np.abs(fr).max()),
-                   float(np.mean(macs)) if macs else None, float(fr @ fr), sse_s, n_f, n_s, per_pose)
+                   float(np.mean(macs)) if macs else None, float(fr @ fr), sse_s, n_f, n_s, per_pose, n_c)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -776,99 +827,105 @@ def _weak_effects(base_effects, library) -> tuple:
     return tuple(out)
 
 
-def _perturbed(weak, candidate: Candidate, k: int, h: float):
-    """The weak effect list with candidate parameter k switched on by a step h (log or length)."""
-    p = candidate.params[k]
-    t = candidate.template
-    limbs = set(t.limbs()) if hasattr(t, "limbs") else None
+#: Elements per rod of the screening model (t = 1 is within 0.3 % of t = 10: enough to rank).
+SCREEN_ELEMENTS = 1
+#: Strengths scanned per candidate, from where its effect vanishes towards its far bound.
+SCREEN_STEPS = 7
+
+
+def _replacing(weak, template) -> tuple:
+    """``weak`` without the vanishing-strength records the candidate ``template`` covers."""
+    limbs = set(template.limbs()) if hasattr(template, "limbs") else None
     out = []
     for e in weak:
-        same = type(e) is type(t) and (not hasattr(e, "joint") or e.joint == t.joint)
+        same = type(e) is type(template) and (not hasattr(e, "joint") or e.joint == template.joint)
         if same and (limbs is None or set(e.limbs()) <= limbs):
-            if p.index is None:
-                e = replace(e, **{p.key: getattr(e, p.key) * (1.0 + h)})
-            else:
-                vec = list(getattr(e, p.key))
-                vec[p.index] += h
-                e = replace(e, **{p.key: tuple(vec)})
+            continue
         out.append(e)
-    if isinstance(t, RodStiffness):
-        out.append(replace(t, factor=1.0 + h))
-    if isinstance(t, Material):
-        out.append(Material(1.0 + h, 1.0) if p.key == "E_factor" else Material(1.0, 1.0 + h))
     return tuple(out)
 
 
-def screen(measured, current: Fit, library, parameters, elements) -> dict:
-    """Screen every candidate at the current fit by the frequency residual it could explain.
+def _scan_values(cand: Candidate, n: int) -> list:
+    """Parameter values along the candidate's path from weak to strong (see :func:`_start_values`)."""
+    ps = cand.params
+    z0 = np.array([_neutral_z(p) for p in ps])
+    signed = [i for i, p in enumerate(ps) if p.sign != 0]
+    out = []
+    for t in np.linspace(0.1, 0.9, n):
+        z = z0.copy()
+        if signed:
+            for i in signed:
+                far = ps[i].to_z(ps[i].lower if ps[i].sign < 0 else ps[i].upper)
+                z[i] = z0[i] + t * (far - z0[i])
+        else:
+            z[0] = ps[0].to_z(ps[0].lower) + t * (ps[0].to_z(ps[0].upper) - ps[0].to_z(ps[0].lower))
+        out.append(np.array([p.to_x(v) for p, v in zip(ps, z)]))
+    return out
 
-    One eigen solution of the current model holding every candidate effect at a
-    vanishing strength gives each candidate's eigenvalue sensitivities.  The
-    residual is taken in ``f_meas^2 / f^2 - 1``, in which an added compliance or
-    mass acts nearly linearly (Dunkerley), and the linearised step is bounded to
-    the physical direction (a spring can only soften, a mass only grow).
+
+def screen(measured, current: Fit, library, parameters, elements=None):
+    """Screen every candidate at the current fit by a nonlinear scan of its strength.
+
+    A cheap model (t = :data:`SCREEN_ELEMENTS`) holds the current effects and every
+    candidate effect at a vanishing strength (:func:`_weak_effects`), so all
+    candidates share one set of coordinates; each candidate's strength is then
+    scanned from weak to strong (:data:`SCREEN_STEPS` points; K and M updated by
+    :func:`~srrr_pin.assembly.assemble_difference`), the modes re-paired at every
+    point, and scored by the weighted residual (frequencies and shapes, the current
+    noise levels) at its best point.
 
     Returns
     -------
     scores : dict
-        candidate name -> fraction of the frequency residual's sum of squares the
-        candidate explains in this linearisation (``nan`` where it clashes with the
-        current model).
-    pairs : list of (float, name, name)
-        The same fraction for pairs of compatible candidates taken together, best first
-        (effects add nearly linearly in 1/f^2, so two effects are screened together).
+        candidate name -> fraction of the current weighted sum of squares the
+        candidate removes at its best scanned strength (``nan`` where it clashes).
+    starts : dict
+        candidate name -> parameter values at that strength (start of its fit).
     """
-    from scipy.optimize import lsq_linear
+    from dataclasses import replace as _replace
 
     base = current.effects()
     weak = _weak_effects(base, library)
-    ev = Evaluator(measured, current.spec, parameters, elements, x_ref=current.x, fixed_effects=weak)
+    ev = Evaluator(measured, _replace(current.spec), parameters, SCREEN_ELEMENTS, x_ref=current.x,
+                   fixed_effects=weak)
+    ev.sigma_f, ev.sigma_s = current.sigma_f, current.sigma_s
     names = list(ev.poses)
-    pairing = ev.pair(current.x, names)
-    states = ev.modal(current.x)
-    super_model = ev.model(current.x)
-    r = np.concatenate([ev.poses[n].freq**2 / states[n].f[list(pairing[n].index)] ** 2 - 1.0 for n in names])
-    ss = float(r @ r)
-    scores, columns_of, bounds_of = {}, {}, {}
+
+    def cost(effects) -> float:
+        model = build_model(parameters, effects, SCREEN_ELEMENTS)
+        total = 0.0
+        for n in names:
+            w = ev.poses[n]
+            dK, dM = assemble_difference(ev.model_ref, model, w.data, dense=True)
+            lam, Phi = sla.eigh(w.K0 + dK, w.M0 + dM, driver="gvx", subset_by_index=[0, w.n_model - 1])
+            f = np.sqrt(np.clip(lam, 0.0, None)) / (2 * np.pi)
+            A = w.S @ Phi if w.shapes is not None else None
+            pr = pair_modes(w.freq, f, w.shapes, A)
+            total += float(np.sum((f[list(pr.index)] / w.freq - 1.0) ** 2)) / ev.sigma_f**2
+            if w.shapes is not None:
+                for j, g in enumerate(pr.groups):
+                    mask = ~np.isnan(w.shapes[j])
+                    if mask.any():
+                        q, _ = np.linalg.qr(A[mask][:, list(g)])
+                        r = w.shapes[j, mask] - q @ (q.T @ w.shapes[j, mask])
+                        total += float(r @ r) / ev.sigma_s**2
+        return total
+
+    reference = cost(base + weak)
+    scores, starts = {}, {}
     for cand in library:
         if conflicts(current.spec, cand):
             scores[cand.name] = float("nan")
             continue
-        columns = []
-        for k, p in enumerate(cand.params):
-            h = FD_STEP if p.log else 1e-4
-            plus = build_model(parameters, base + _perturbed(weak, cand, k, h), elements)
-            col = []
-            for n in names:
-                dK, dM = assemble_difference(super_model, plus, ev.poses[n].data, dense=True)
-                st, idx = states[n], list(pairing[n].index)
-                Phi = st.Phi[:, idx]
-                dlam = (np.einsum("ij,ij->j", Phi, dK @ Phi) - st.lam[idx] * np.einsum("ij,ij->j", Phi, dM @ Phi)) / h
-                # d(f_meas^2 / f^2) = -(f_meas^2 / f^4) d(f^2), f^2 = lam / (2 pi)^2
-                f2 = st.lam[idx] / (2 * np.pi) ** 2
-                col.append(-(ev.poses[n].freq**2) / f2**2 * dlam / (2 * np.pi) ** 2)
-            columns.append(np.concatenate(col))
-        J = np.array(columns).T
-        lo = [0.0 if p.sign > 0 else -np.inf for p in cand.params]
-        hi = [0.0 if p.sign < 0 else np.inf for p in cand.params]
-        step = lsq_linear(J, -r, bounds=(lo, hi)).x
-        rest = r + J @ step
-        scores[cand.name] = float(1.0 - (rest @ rest) / ss) if ss > 0 else 0.0
-        columns_of[cand.name], bounds_of[cand.name] = J, (lo, hi)
-    pairs = []
-    by_name = {c.name: c for c in library}
-    names_ok = list(columns_of)
-    for i, a in enumerate(names_ok):
-        for b in names_ok[i + 1:]:
-            if conflicts(current.spec.plus(by_name[a]), by_name[b]):
-                continue
-            J = np.hstack([columns_of[a], columns_of[b]])
-            lo = bounds_of[a][0] + bounds_of[b][0]
-            hi = bounds_of[a][1] + bounds_of[b][1]
-            rest = r + J @ lsq_linear(J, -r, bounds=(lo, hi)).x
-            pairs.append((float(1.0 - (rest @ rest) / ss) if ss > 0 else 0.0, a, b))
-    pairs.sort(key=lambda t: -t[0])
-    return scores, pairs
+        others = _replacing(weak, cand.template)
+        best, best_values = np.inf, None
+        for values in _scan_values(cand, SCREEN_STEPS):
+            c = cost(base + others + (cand.effect(values),))
+            if c < best:
+                best, best_values = c, values
+        scores[cand.name] = float(1.0 - best / reference) if reference > 0 else 0.0
+        starts[cand.name] = best_values
+    return scores, starts
 
 
 # ---------------------------------------------------------------------------------------------
@@ -944,6 +1001,17 @@ def _evaluate(measured, spec: Spec, parameters, elements, folds, x_ref=None, n_n
     return fit
 
 
+def _values_without(fit: Fit, k: int) -> np.ndarray:
+    """The fitted values of every candidate of ``fit`` but the k-th."""
+    x, i = [], 0
+    for j, c in enumerate(fit.spec.candidates):
+        n = len(c.params)
+        if j != k:
+            x.extend(fit.x[i:i + n])
+        i += n
+    return np.array(x)
+
+
 def _evaluate_args(args):
     return _evaluate(*args)
 
@@ -981,13 +1049,18 @@ class _Runner:
             self.pool.shutdown()
 
 
-def _choose(scores: dict, library, current: Spec, per_family: int = 1, overall: int = 3) -> list:
-    """The best-screened candidate of each family plus the best ``overall`` ones."""
+def _choose(scores: dict, library, current: Spec, overall: int = 3) -> list:
+    """The best-screened global and local candidate of each family, plus the best ``overall`` ones.
+
+    Both granularities of every family are fitted because the linearised screen
+    ranks global against local variants poorly when the effect is strong.
+    """
     ranked = sorted((c for c in library if not math.isnan(scores.get(c.name, float("nan")))),
                     key=lambda c: -scores[c.name])
     chosen = []
     for family in dict.fromkeys(c.family for c in ranked):
-        chosen.extend([c for c in ranked if c.family == family][:per_family])
+        for scope in ("global", "local"):
+            chosen.extend([c for c in ranked if c.family == family and c.scope == scope][:1])
     for c in ranked[:overall]:
         if c not in chosen:
             chosen.append(c)
@@ -1048,36 +1121,44 @@ def _calibrate(measured, families, parameters, elements, max_effects, n_folds, f
     if bar:
         bar.update(1)
     for step in range(1, max_effects + 1):
-        scores, pairs = screen(measured, current, library, parameters, elements)
+        scores, starts = screen(measured, current, library, parameters, elements)
         screening.append(scores)
-        by_name = {c.name: c for c in library}
-        best_single = max((v for v in scores.values() if not math.isnan(v)), default=0.0)
-        # pairs that explain clearly more than any single candidate are fitted as pairs
-        top_pairs = [(a, b) for s, a, b in pairs[:PAIRS_FITTED] if (1 - s) < PAIR_GAIN * (1 - best_single)]
         chosen = _choose(scores, library, current.spec)
         if step > 1:  # the first step fits every family; later ones only what could matter
             chosen = [c for c in chosen if scores[c.name] >= SCREEN_MIN]
-            if len(current.spec.candidates) + 2 > max_effects:
-                top_pairs = []
-        for a, b in top_pairs:
-            for n in (a, b):
-                if by_name[n] not in chosen:
-                    chosen.append(by_name[n])
         if not chosen:
             break
         if bar:
-            bar.total += len(chosen) + len(top_pairs)
+            bar.total += len(chosen)
             bar.set_postfix_str(f"step {step}")
             bar.refresh()
         jobs = [(measured, current.spec.plus(c), parameters, elements, folds,
-                 np.concatenate([current.x, [p.x0 for p in c.params]]), len(c.params)) for c in chosen]
+                 np.concatenate([current.x, starts[c.name]]), 0) for c in chosen]
         step_fits = runner.map(jobs, bar.update if bar else None)
-        single = {f.spec.candidates[-1].name: f for f in step_fits}
+        # two effects at once: every compatible pair of the best fitted candidates, from their values
         pair_jobs = []
-        for a, b in top_pairs:
-            xa, xb = single[a].x[len(current.x):], single[b].x[len(current.x):]
-            pair_jobs.append((measured, current.spec.plus(by_name[a]).plus(by_name[b]), parameters, elements,
-                              folds, np.concatenate([current.x, xa, xb]), 0))
+        if len(current.spec.candidates) + 2 <= max_effects:
+            top = sorted(step_fits, key=lambda f: f.cv_score)[:PAIR_SOURCES]
+            for i, fa in enumerate(top):
+                for fb in top[i + 1:]:
+                    a, b = fa.spec.candidates[-1], fb.spec.candidates[-1]
+                    if conflicts(current.spec.plus(a), b):
+                        continue
+                    x = np.concatenate([current.x, fa.x[len(current.x):], fb.x[len(current.x):]])
+                    pair_jobs.append((measured, current.spec.plus(a).plus(b), parameters, elements, folds, x, 0))
+        # swaps: the best new candidates in place of each effect already selected (undoes an early mistake)
+        if step > 1:
+            for c in sorted(chosen, key=lambda c: -scores[c.name])[:SWAP_SOURCES]:
+                for k in range(len(current.spec.candidates)):
+                    keep = current.spec.candidates[:k] + current.spec.candidates[k + 1:]
+                    if conflicts(Spec(keep), c):
+                        continue
+                    x_keep = _values_without(current, k)
+                    pair_jobs.append((measured, Spec(keep).plus(c), parameters, elements, folds,
+                                      np.concatenate([x_keep, starts[c.name]]), 0))
+        if bar and pair_jobs:
+            bar.total += len(pair_jobs)
+            bar.refresh()
         step_fits += runner.map(pair_jobs, bar.update if bar else None)
         fits.extend((step, f) for f in step_fits)
         best = min(step_fits, key=lambda f: f.cv_score)
@@ -1095,13 +1176,7 @@ def _calibrate(measured, families, parameters, elements, max_effects, n_folds, f
         trials = []
         for k in range(len(current.spec.candidates)):
             keep = current.spec.candidates[:k] + current.spec.candidates[k + 1:]
-            x, i = [], 0
-            for j, c in enumerate(current.spec.candidates):
-                n = len(c.params)
-                if j != k:
-                    x.extend(current.x[i:i + n])
-                i += n
-            trials.append((measured, Spec(keep), parameters, elements, folds, np.array(x), 0))
+            trials.append((measured, Spec(keep), parameters, elements, folds, _values_without(current, k), 0))
         reduced = runner.map(trials)
         fits.extend(("backward", f) for f in reduced)
         best = min(reduced, key=lambda f: f.cv_score)

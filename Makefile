@@ -38,6 +38,10 @@ demo: install
 	$(BIN)/srrr-pin modes --pose paper1
 	$(BIN)/srrr-pin modes --pose paper2
 	$(BIN)/srrr-pin modes --poses srrr_pin/data/demo_poses.csv --out $(OUT)/demo_freqs.csv
+	$(BIN)/srrr-pin map --pose paper1 --out $(OUT)/map_paper1
+	$(BIN)/srrr-pin calibrate srrr_pin/data/example_lab/train --out $(OUT)/example_lab
+	$(BIN)/srrr-pin validate --model $(OUT)/example_lab/model.json \
+		--poses srrr_pin/data/example_lab/heldout/poses.csv --modes srrr_pin/data/example_lab/truth_heldout.csv
 
 test: install-test
 	$(BIN)/ruff check srrr_pin tests bench

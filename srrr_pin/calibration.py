@@ -863,7 +863,7 @@ def _scan_values(cand: Candidate, n: int) -> list:
     return out
 
 
-def screen(measured, current: Fit, library, parameters, elements=None):
+def screen(measured, current: Fit, library, parameters, elements=None, runner=None):
     """Screen every candidate at the current fit by a nonlinear scan of its strength.
 
     A cheap model (t = :data:`SCREEN_ELEMENTS`) holds the current effects and every
@@ -882,10 +882,31 @@ def screen(measured, current: Fit, library, parameters, elements=None):
     starts : dict
         candidate name -> parameter values at that strength (start of its fit).
     """
+    if runner is not None and runner.workers > 1:
+        chunks = [library[i::runner.workers] for i in range(runner.workers)]
+        scores, starts = {}, {}
+        families = sorted({c.family for c in library})
+        jobs = [(measured, current, chunk, parameters, families) for chunk in chunks]
+        for s, st in runner.call(_screen_chunk, jobs):
+            scores.update(s)
+            starts.update(st)
+        return scores, starts
+    return _screen_chunk(measured, current, library, parameters, sorted({c.family for c in library}))
+
+
+def _screen_chunk(measured, current: Fit, library, parameters, families):
+    """Scan the candidates of ``library`` on the superset model of all ``families`` (same for every chunk)."""
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(1):
+        return _screen(measured, current, library, parameters, families)
+
+
+def _screen(measured, current: Fit, library, parameters, families):
     from dataclasses import replace as _replace
 
     base = current.effects()
-    weak = _weak_effects(base, library)
+    weak = _weak_effects(base, candidate_library(families))
     ev = Evaluator(measured, _replace(current.spec), parameters, SCREEN_ELEMENTS, x_ref=current.x,
                    fixed_effects=weak)
     ev.sigma_f, ev.sigma_s = current.sigma_f, current.sigma_s
@@ -1044,6 +1065,13 @@ class _Runner:
                 done()
         return out
 
+    def call(self, function, arguments: list) -> list:
+        """``function(*args)`` for every tuple of ``arguments``, on the pool when there is one."""
+        if self.pool is None:
+            return [function(*args) for args in arguments]
+        futures = [self.pool.submit(function, *args) for args in arguments]
+        return [f.result() for f in futures]
+
     def close(self):
         if self.pool is not None:
             self.pool.shutdown()
@@ -1121,7 +1149,7 @@ def _calibrate(measured, families, parameters, elements, max_effects, n_folds, f
     if bar:
         bar.update(1)
     for step in range(1, max_effects + 1):
-        scores, starts = screen(measured, current, library, parameters, elements)
+        scores, starts = screen(measured, current, library, parameters, elements, runner)
         screening.append(scores)
         chosen = _choose(scores, library, current.spec)
         if step > 1:  # the first step fits every family; later ones only what could matter
@@ -1243,3 +1271,26 @@ def selected_effects_json(fit: Fit) -> list:
 def result_model(result: CalibrationResult):
     """The calibrated model (a :class:`~srrr_pin.model.Model`)."""
     return build_model(result.parameters, result.selected.effects(), result.elements)
+
+
+def assess(measured, effects=(), parameters: Parameters | None = None,
+           elements: int = CALIBRATION_ELEMENTS) -> Metrics:
+    """How far a model is from measured data: modes paired, frequency errors and MACs per pose.
+
+    Parameters
+    ----------
+    measured : MeasuredData
+    effects : sequence of effect records
+        The model's effects (none: the nominal robot).
+    parameters : Parameters, optional
+    elements : int
+
+    Returns
+    -------
+    Metrics
+        ``per_pose[pose]["freq_error_pct"]`` (model - measured, %), ``["mac"]`` and
+        ``["model_mode"]`` (the paired model mode, 1-based) per measured mode.
+    """
+    ev = Evaluator(measured, Spec(), parameters or Parameters(), elements, fixed_effects=tuple(effects))
+    pairing = ev.pair(np.zeros(0))
+    return metrics(ev, np.zeros(0), pairing)

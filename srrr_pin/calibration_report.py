@@ -204,9 +204,16 @@ def _markdown(result: CalibrationResult, summary: dict, figures) -> str:
     lines += ["", "## Selected", ""]
     if not s["selected"]:
         lines.append("No effect: the nominal model is kept.")
+    def fmt(v):
+        if isinstance(v, float):
+            return f"{v:.4g}"
+        if isinstance(v, list):
+            return "[" + ", ".join(fmt(x) for x in v) + "]"
+        return str(v)
+
     for eff in s["selected"]:
-        body = ", ".join(f"{k} = {v}" for k, v in eff.items() if k not in ("family", "std"))
-        std = ", ".join(f"{k} +- {v}" for k, v in eff["std"].items())
+        body = ", ".join(f"{k} = {fmt(v)}" for k, v in eff.items() if k not in ("family", "std"))
+        std = ", ".join(f"{k} +- {fmt(v)}" for k, v in eff["std"].items())
         lines.append(f"- `{eff['family']}`: {body} (std: {std})")
     lines += ["", "## Error before and after", "",
               "| | frequency RMS (%) | frequency max (%) | mean MAC |", "| --- | --- | --- | --- |"]

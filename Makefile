@@ -44,11 +44,11 @@ demo: install
 		--poses srrr_pin/data/example_lab/heldout/poses.csv --modes srrr_pin/data/example_lab/truth_heldout.csv
 
 test: install-test
-	$(BIN)/ruff check srrr_pin tests bench
+	$(BIN)/ruff check srrr_pin tests bench notebooks
 	OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 $(BIN)/python -m pytest -n 2
 
 lint: install-test
-	$(BIN)/ruff check srrr_pin tests bench
+	$(BIN)/ruff check srrr_pin tests bench notebooks
 
 bench: install-test
 	$(BIN)/python bench/run.py

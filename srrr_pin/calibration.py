@@ -645,9 +645,8 @@ def _neutral_z(p: Param) -> float:
 def _start_values(ev: Evaluator, names, n_new: int | None = None, n_grid: int = 7) -> np.ndarray:
     """Start values: the previous effects as they were, the new candidate scanned from weak to strong.
 
-    Signed parameters (springs, masses) move together from where their effect
-    vanishes towards their other bound; a candidate with only factors scans its
-    first factor over its range.  The grid point of least cost is the start.
+    The new parameters follow :func:`_strength_path`; the grid point of least
+    cost is the start.
     """
     x = ev.x_ref.copy()
     ps = ev.spec.params
@@ -658,20 +657,12 @@ def _start_values(ev: Evaluator, names, n_new: int | None = None, n_grid: int = 
     if n_new == 0:
         return x
     new = list(range(len(ps) - n_new, len(ps)))
-    signed = [i for i in new if ps[i].sign != 0]
     z_base = ev.spec.to_z(x)
-    for i in new:
-        z_base[i] = _neutral_z(ps[i])
+    z_new = _strength_path([ps[i] for i in new], n_grid)
     trials = []
-    for t in np.linspace(0.1, 0.9, n_grid):
+    for z_path in z_new:
         z = z_base.copy()
-        if signed:
-            for i in signed:
-                far = ps[i].to_z(ps[i].lower if ps[i].sign < 0 else ps[i].upper)
-                z[i] = z_base[i] + t * (far - z_base[i])
-        else:
-            p = ps[new[0]]
-            z[new[0]] = p.to_z(p.lower) + t * (p.to_z(p.upper) - p.to_z(p.lower))
+        z[new] = z_path
         trials.append(ev.spec.to_x(z))
     best, best_cost = x, np.inf
     for trial in trials:
@@ -845,22 +836,29 @@ def _replacing(weak, template) -> tuple:
     return tuple(out)
 
 
-def _scan_values(cand: Candidate, n: int) -> list:
-    """Parameter values along the candidate's path from weak to strong (see :func:`_start_values`)."""
-    ps = cand.params
+def _strength_path(ps, n: int) -> np.ndarray:
+    """Internal values of parameters ``ps`` along their path from weak to strong, shape (n, len(ps)).
+
+    Signed parameters (springs, masses) move together from where their effect
+    vanishes towards their other bound; with only factors, the first factor
+    scans its range and the others stay neutral.
+    """
     z0 = np.array([_neutral_z(p) for p in ps])
     signed = [i for i, p in enumerate(ps) if p.sign != 0]
-    out = []
-    for t in np.linspace(0.1, 0.9, n):
-        z = z0.copy()
+    path = np.repeat(z0[None, :], n, axis=0)
+    for k, t in enumerate(np.linspace(0.1, 0.9, n)):
         if signed:
             for i in signed:
                 far = ps[i].to_z(ps[i].lower if ps[i].sign < 0 else ps[i].upper)
-                z[i] = z0[i] + t * (far - z0[i])
+                path[k, i] = z0[i] + t * (far - z0[i])
         else:
-            z[0] = ps[0].to_z(ps[0].lower) + t * (ps[0].to_z(ps[0].upper) - ps[0].to_z(ps[0].lower))
-        out.append(np.array([p.to_x(v) for p, v in zip(ps, z)]))
-    return out
+            path[k, 0] = ps[0].to_z(ps[0].lower) + t * (ps[0].to_z(ps[0].upper) - ps[0].to_z(ps[0].lower))
+    return path
+
+
+def _scan_values(cand: Candidate, n: int) -> list:
+    """Parameter values along the candidate's path from weak to strong (:func:`_strength_path`)."""
+    return [np.array([p.to_x(v) for p, v in zip(cand.params, z)]) for z in _strength_path(cand.params, n)]
 
 
 def screen(measured, current: Fit, library, parameters, elements=None, runner=None):

@@ -199,6 +199,8 @@ def cmd_calibrate(args) -> int:
         params = load_model(args.model).parameters
     measured = read_measured(args.data_dir, params)
     workers = args.workers if args.workers is not None else min(2, os.cpu_count() or 1)
+    if workers < 1:
+        raise SrrrPinError(f"--workers must be >= 1, got {workers}")
     result = calibrate(measured, families=args.families, parameters=params,
                        elements=args.elements or CALIBRATION_ELEMENTS, max_effects=args.max_effects,
                        n_folds=args.folds, freq_noise_pct=args.freq_noise, progress=not args.quiet, workers=workers)

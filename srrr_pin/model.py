@@ -48,6 +48,7 @@ from .kinematics import (
     pinocchio_ids,
 )
 from .parameters import Parameters, parameters_from_dict
+from .tables import read_json
 from .urdf import build_pinocchio_model
 
 #: Span ends closer than this (in s) to an existing node snap onto it.
@@ -350,12 +351,7 @@ def model_from_dict(obj: dict, source: str = "model", elements_per_rod: int | No
 def load_model(path, elements_per_rod: int | None = None, mass: str | None = None) -> Model:
     """Load a model file (``--model FILE.json``)."""
     path = Path(path)
-    try:
-        obj = json.loads(path.read_text())
-    except FileNotFoundError:
-        raise ModelFileError(f"{path}: file not found") from None
-    except json.JSONDecodeError as exc:
-        raise ModelFileError(f"{path}: not valid JSON ({exc})") from None
+    obj = read_json(path, ModelFileError)
     return model_from_dict(obj, str(path), elements_per_rod, mass)
 
 

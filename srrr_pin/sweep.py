@@ -63,6 +63,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import SrrrPinError
+from .tables import read_json
 
 SPEC_KEYS = ("base", "designs", "vary", "grid", "poses", "modes", "solver", "rod_modes")
 DESIGN_KEYS = ("name", "parameters", "effects", "elements_per_rod", "mass")
@@ -100,12 +101,7 @@ def _model_dict(base: dict, design: dict) -> dict:
 def load_spec(path) -> dict:
     """Read SPEC.json (``poses`` made relative to its folder)."""
     path = Path(path)
-    try:
-        spec = json.loads(path.read_text())
-    except FileNotFoundError:
-        raise SweepSpecError(f"{path}: file not found") from None
-    except json.JSONDecodeError as exc:
-        raise SweepSpecError(f"{path}: not valid JSON ({exc})") from None
+    spec = read_json(path, SweepSpecError)
     if isinstance(spec, dict) and isinstance(spec.get("poses"), str):
         spec["poses"] = str((path.parent / spec["poses"]).resolve())
     return spec

@@ -1,4 +1,4 @@
-"""Strict CSV tables: every bad header, row or value is an error naming file, row and column.
+"""Strict input files: every bad header, row or value is an error naming file, row and column.
 
 Nothing is dropped or guessed: a blank line inside the table, a missing or an
 extra column, a non-numeric or non-finite number, a duplicated key, each raises
@@ -8,10 +8,22 @@ extra column, a non-numeric or non-finite number, a duplicated key, each raises
 from __future__ import annotations
 
 import csv
+import json
 import math
 from pathlib import Path
 
 from .errors import DataFormatError
+
+
+def read_json(path, error=DataFormatError):
+    """Parse the JSON file ``path``; a missing file or bad JSON raises ``error`` naming the file."""
+    path = Path(path)
+    try:
+        return json.loads(path.read_text())
+    except FileNotFoundError:
+        raise error(f"{path}: file not found") from None
+    except json.JSONDecodeError as exc:
+        raise error(f"{path}: not valid JSON ({exc})") from None
 
 
 class Table:

@@ -17,9 +17,11 @@ DATA = Path(__file__).resolve().parents[1] / "srrr_pin" / "data"
 
 
 def _validate(capsys, model, poses, modes):
+    capsys.readouterr()  # drop what calibrate printed before
     assert main(["validate", "--model", str(model), "--poses", str(poses), "--modes", str(modes)]) == 0
     out = capsys.readouterr().out
-    rms = {line.split()[0]: float(line.split("RMS")[1].split("%")[0]) for line in out.splitlines()}
+    rms = {line.split()[0]: float(line.split("RMS")[1].split("%")[0]) for line in out.splitlines()
+           if line.split() and line.split()[0] in ("nominal", "model")}
     return rms["nominal"], rms["model"]
 
 
@@ -62,3 +64,5 @@ def test_calibrate_rejects_bad_input(tmp_path, capsys):
     assert main(["calibrate", str(DATA / "paper_ansys"), "--out", str(tmp_path / "o"),
                  "--families", "gravity"]) == 2
     assert "unknown effect family ['gravity']" in capsys.readouterr().err
+    assert main(["calibrate", str(DATA / "paper_ansys"), "--out", str(tmp_path / "o"), "--workers", "0"]) == 2
+    assert "--workers must be >= 1, got 0" in capsys.readouterr().err

@@ -68,6 +68,8 @@ PAIR_SOURCES = 4
 #: From the second step on, the SWAP_SOURCES best new candidates are also tried in place of
 #: each selected effect.
 SWAP_SOURCES = 2
+#: Largest number of effect records combined (a family block counts each of its records).
+MAX_EFFECTS = 6
 #: Elements per rod of the calibration model: t = 2 is within 0.06 % of t = 10 in f1-f6
 #: (below the usual 0.3 % measurement noise) at a third of the cost of t = 3.
 CALIBRATION_ELEMENTS = 2
@@ -746,13 +748,31 @@ def cv_folds(names, n_folds: int = 4) -> list:
     return [names[i::k] for i in range(k)]
 
 
+def _bounded_gauss_newton_step(J, r, lower, upper) -> np.ndarray:
+    """The step s minimising ||J s + r|| within ``lower <= s <= upper``, damped where J is blind.
+
+    A parameter the residuals hardly see (an inertia at its lower bound, say) has
+    a near-null column in J; an undamped step would send it to a bound, far from
+    where the full fit put it.  A ridge of 1e-8 of the mean curvature keeps such
+    directions where they are and changes nothing the data determine.
+    """
+    from scipy.optimize import lsq_linear
+
+    n = J.shape[1]
+    ridge = np.sqrt(1e-8 * max(np.mean(np.sum(J**2, axis=0)), 1e-300))
+    A = np.vstack([J, ridge * np.eye(n)])
+    b = np.concatenate([-r, np.zeros(n)])
+    return lsq_linear(A, b, bounds=(np.minimum(lower, 0.0), np.maximum(upper, 0.0)), method="bvls").x
+
+
 def cross_validate(ev: Evaluator, full: Fit, folds, refit: str = "gauss-newton") -> Metrics:
     """Fit on all poses but a fold, predict the fold; pooled metrics over every left-out pose.
 
     ``refit='gauss-newton'`` (default) refits each fold by one bounded Gauss-Newton
     step from the all-pose solution, with the residuals and Jacobian of the
     training poses there (the usual approximate leave-out, exact for a model linear
-    in its parameters); ``refit='full'`` runs the whole least-squares fit per fold.
+    in its parameters; see :func:`_bounded_gauss_newton_step`); ``refit='full'`` runs
+    the whole least-squares fit per fold.
     """
     per_pose, fr, macs, sse_s, n_f, n_s, n_c = {}, [], [], 0.0, 0, 0, 0
     ev.sigma_f, ev.sigma_s = full.sigma_f, full.sigma_s
@@ -768,8 +788,7 @@ def cross_validate(ev: Evaluator, full: Fit, folds, refit: str = "gauss-newton")
         if spec.params and train and refit == "gauss-newton":
             J = np.vstack([J_pose[n] for n in train])
             r = np.concatenate([r_pose[n] for n in train])
-            step = np.linalg.lstsq(J, -r, rcond=1e-10)[0]
-            x = spec.to_x(np.clip(z_full + step, lo, hi))
+            x = spec.to_x(z_full + _bounded_gauss_newton_step(J, r, lo - z_full, hi - z_full))
         elif spec.params and train:
             x = fit_spec(ev, train, x0=full.x, max_outer=1, max_nfev=8, estimate_noise=False).x
         else:
@@ -1075,6 +1094,30 @@ class _Runner:
             self.pool.shutdown()
 
 
+def family_blocks(library, current: Spec) -> list:
+    """Per family, all its global candidates together: one block per family that has several.
+
+    The spec's families are parametrised per joint or per rod (``joint_compliance``:
+    k_A, k_B, k_C); effects of one family often come together (a reducer in every
+    joint) and each alone explains little, so a forward search adding one at a time
+    would not find them.  Candidates that clash with ``current`` are left out.
+
+    Returns
+    -------
+    list of tuple of Candidate
+    """
+    blocks = []
+    for family in dict.fromkeys(c.family for c in library):
+        spec, block = current, []
+        for c in library:
+            if c.family == family and c.scope == "global" and not conflicts(spec, c):
+                block.append(c)
+                spec = spec.plus(c)
+        if len(block) > 1:
+            blocks.append(tuple(block))
+    return blocks
+
+
 def _choose(scores: dict, library, current: Spec, overall: int = 3) -> list:
     """The best-screened global and local candidate of each family, plus the best ``overall`` ones.
 
@@ -1094,7 +1137,7 @@ def _choose(scores: dict, library, current: Spec, overall: int = 3) -> list:
 
 
 def calibrate(measured, families=None, parameters: Parameters | None = None, elements: int = CALIBRATION_ELEMENTS,
-              max_effects: int = 3, n_folds: int = 4, freq_noise_pct: float | None = None,
+              max_effects: int = MAX_EFFECTS, n_folds: int = 4, freq_noise_pct: float | None = None,
               progress: bool = True, workers: int = 1) -> CalibrationResult:
     """Find the effect (or smallest combination) that explains the measured residual.
 
@@ -1108,7 +1151,8 @@ def calibrate(measured, families=None, parameters: Parameters | None = None, ele
     elements : int
         Elements per rod of the calibration model (default :data:`CALIBRATION_ELEMENTS`).
     max_effects : int
-        Largest number of candidate effects combined.
+        Largest number of candidate effects combined (a family block, e.g. springs at
+        A, B and C, counts as three).
     n_folds : int
         Leave-poses-out cross-validation folds.
     freq_noise_pct : float, optional
@@ -1147,6 +1191,9 @@ def _calibrate(measured, families, parameters, elements, max_effects, n_folds, f
     if bar:
         bar.update(1)
     for step in range(1, max_effects + 1):
+        n_cur = len(current.spec.candidates)
+        if n_cur >= max_effects:
+            break
         scores, starts = screen(measured, current, library, parameters, elements, runner)
         screening.append(scores)
         chosen = _choose(scores, library, current.spec)
@@ -1160,20 +1207,35 @@ def _calibrate(measured, families, parameters, elements, max_effects, n_folds, f
             bar.refresh()
         jobs = [(measured, current.spec.plus(c), parameters, elements, folds,
                  np.concatenate([current.x, starts[c.name]]), 0) for c in chosen]
+        # whole families at once, from their start values (see family_blocks)
+        blocks = [b for b in family_blocks(library, current.spec) if n_cur + len(b) <= max_effects]
+        if bar and blocks:
+            bar.total += len(blocks)
+            bar.refresh()
+        for block in blocks:
+            spec = current.spec
+            for c in block:
+                spec = spec.plus(c)
+            jobs.append((measured, spec, parameters, elements, folds,
+                         np.concatenate([current.x] + [[p.x0 for p in c.params] for c in block]), 0))
         step_fits = runner.map(jobs, bar.update if bar else None)
-        # two effects at once: every compatible pair of the best fitted candidates, from their values
+        # two additions at once: every compatible pair of the best fitted ones, from their values
         pair_jobs = []
-        if len(current.spec.candidates) + 2 <= max_effects:
-            top = sorted(step_fits, key=lambda f: f.cv_score)[:PAIR_SOURCES]
-            for i, fa in enumerate(top):
-                for fb in top[i + 1:]:
-                    a, b = fa.spec.candidates[-1], fb.spec.candidates[-1]
-                    if conflicts(current.spec.plus(a), b):
-                        continue
-                    x = np.concatenate([current.x, fa.x[len(current.x):], fb.x[len(current.x):]])
-                    pair_jobs.append((measured, current.spec.plus(a).plus(b), parameters, elements, folds, x, 0))
+        top = sorted(step_fits, key=lambda f: f.cv_score)[:PAIR_SOURCES]
+        for i, fa in enumerate(top):
+            for fb in top[i + 1:]:
+                spec, new_b = fa.spec, fb.spec.candidates[n_cur:]
+                if len(spec.candidates) + len(new_b) > max_effects:
+                    continue
+                for c in new_b:
+                    if conflicts(spec, c):
+                        break
+                    spec = spec.plus(c)
+                else:
+                    x = np.concatenate([fa.x, fb.x[len(current.x):]])
+                    pair_jobs.append((measured, spec, parameters, elements, folds, x, 0))
         # swaps: the best new candidates in place of each effect already selected (undoes an early mistake)
-        if step > 1:
+        if step > 1 and n_cur < max_effects:
             for c in sorted(chosen, key=lambda c: -scores[c.name])[:SWAP_SOURCES]:
                 for k in range(len(current.spec.candidates)):
                     keep = current.spec.candidates[:k] + current.spec.candidates[k + 1:]

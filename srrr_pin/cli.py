@@ -187,7 +187,7 @@ fragment also selects: page.html#mode=2 shows mode 2 only, #t=0.5 stops at 0.5 s
 def cmd_calibrate(args) -> int:
     import os
 
-    from .calibration import CALIBRATION_ELEMENTS, calibrate
+    from .calibration import CALIBRATION_ELEMENTS, MAX_EFFECTS, calibrate
     from .calibration_report import write_outputs
     from .measured import read_measured
     from .parameters import Parameters
@@ -202,7 +202,7 @@ def cmd_calibrate(args) -> int:
     if workers < 1:
         raise SrrrPinError(f"--workers must be >= 1, got {workers}")
     result = calibrate(measured, families=args.families, parameters=params,
-                       elements=args.elements or CALIBRATION_ELEMENTS, max_effects=args.max_effects,
+                       elements=args.elements or CALIBRATION_ELEMENTS, max_effects=args.max_effects or MAX_EFFECTS,
                        n_folds=args.folds, freq_noise_pct=args.freq_noise, progress=not args.quiet, workers=workers)
     summary = write_outputs(result, args.out)
     b, a = summary["cross_validation"]["before"], summary["cross_validation"]["after"]
@@ -319,7 +319,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--elements", type=int, default=None, metavar="T", help="elements per rod (default 2)")
     p.add_argument("--model", type=Path, default=None, metavar="FILE.json",
                    help="model file whose parameters are the nominal robot")
-    p.add_argument("--max-effects", type=int, default=3, help="largest combination of effects (default 3)")
+    p.add_argument("--max-effects", type=int, default=None,
+                   help="largest combination of effect records (default 6, calibration.MAX_EFFECTS)")
     p.add_argument("--folds", type=int, default=4, help="leave-poses-out cross-validation folds (default 4)")
     p.add_argument("--freq-noise", type=float, default=None, metavar="PCT",
                    help="known frequency noise (%%), to judge whether the residual is explained")

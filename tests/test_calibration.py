@@ -99,3 +99,35 @@ def test_calibration_finds_the_undeclared_effect(name):
         groups = [g for pose in ("sym1", "sym2") for g in result.selected.pairing[pose].groups if len(g) > 1]
         assert groups
         assert result.noise["repeated_pairs_freq_pct"] == pytest.approx(0.3, rel=0.6)
+
+
+def test_family_blocks_hold_each_family_s_global_candidates_that_fit():
+    from srrr_pin.calibration import Spec, candidate_library, family_blocks
+
+    library = candidate_library()
+    blocks = {b[0].family: [c.name for c in b] for b in family_blocks(library, Spec())}
+    assert blocks == {
+        "joint_compliance": [f"joint_compliance {j} (all limbs)" for j in "ABC"],
+        "joint_mass": [f"joint_mass {j} (all limbs)" for j in "ABC"],
+        "rod_stiffness": [f"rod_stiffness {r} (all limbs)" for r in ("AB", "BC", "CD")],
+    }
+    # a spring already at B of limb 2 leaves A and C in the block
+    b_limb2 = next(c for c in library if c.name == "joint_compliance B (limb 2)")
+    blocks = {b[0].family: [c.name for c in b] for b in family_blocks(library, Spec((b_limb2,)))}
+    assert blocks["joint_compliance"] == ["joint_compliance A (all limbs)", "joint_compliance C (all limbs)"]
+
+
+def test_cross_validation_step_keeps_undetermined_parameters_and_bounds():
+    from srrr_pin.calibration import _bounded_gauss_newton_step
+
+    rng = np.random.default_rng(0)
+    J = rng.normal(size=(30, 3))
+    J[:, 2] *= 1e-9  # a parameter the data do not see (an inertia at its bound)
+    s_true = np.array([0.3, -0.2, 0.0])
+    r = -J @ s_true + 1e-6 * rng.normal(size=30)  # noise: what moves an undamped step along that direction
+    s = _bounded_gauss_newton_step(J, r, np.full(3, -5.0), np.full(3, 5.0))
+    assert s[:2] == pytest.approx(s_true[:2], abs=1e-5)
+    assert abs(s[2]) < 1e-3  # a plain least-squares step goes anywhere along this direction
+    # a bound that cuts the step is respected, the rest refits
+    s = _bounded_gauss_newton_step(J, r, np.array([-5.0, -0.1, -5.0]), np.full(3, 5.0))
+    assert s[1] == pytest.approx(-0.1) and np.all(s >= np.array([-5.0, -0.1, -5.0]) - 1e-12)

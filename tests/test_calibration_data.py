@@ -1,8 +1,7 @@
 """Calibration on data we did not make: the example lab folder and the paper's Ansys column.
 
 Regression tests with honest limits: the example data's effects are not told to
-us, and the selected model does not reach its noise level (see README), so the
-limits are what it achieves, not what we would like.
+us; the limits are what the calibration achieves on them (see README).
 """
 
 import json
@@ -35,14 +34,17 @@ def test_example_lab_calibrates_and_predicts_its_heldout_poses(tmp_path, capsys)
         assert (out / name).exists(), name
     assert summary["families"] and summary["selected"]
     assert summary["before"]["freq_rms_pct"] > 60.0  # the nominal model is far off
-    assert summary["cross_validation"]["after"]["freq_rms_pct"] < 6.0
+    # springs in all three joints and masses at B and C explain it, near the noise (seen: 0.35 %)
+    assert set(summary["families"]) == {"joint_compliance", "joint_mass"}
+    assert summary["cross_validation"]["after"]["freq_rms_pct"] < 0.6
+    assert summary["explained"]
     assert summary["noise"]["repeated_pairs_freq_pct"] == pytest.approx(0.25, abs=0.15)
     assert {"name", "n_params", "cv_freq_rms_pct", "cv_score"} <= set(summary["candidates"][0])
     # unseen poses, against the true frequencies made by someone else
     before, after = _validate(capsys, out / "model.json", DATA / "example_lab" / "heldout" / "poses.csv",
                               DATA / "example_lab" / "truth_heldout.csv")
     assert before > 60.0
-    assert after < 6.0 and after < before / 10
+    assert after < 0.15  # seen: 0.034 %
 
 
 def test_the_paper_as_measured_data(tmp_path, capsys):

@@ -37,6 +37,7 @@ import math
 import os
 import re
 import shutil
+import signal
 import subprocess
 import tempfile
 import time
@@ -676,7 +677,7 @@ def find_chromium() -> str:
 
 
 def render_png(url: str, png, width: int = 800, height: int = 600, budget_ms: int = 1000,
-               timeout_s: float = 90.0) -> Path:
+               timeout_s: float = 60.0, attempts: int = 3) -> Path:
     """Screenshot of a page in headless chromium (no network but 127.0.0.1; software WebGL).
 
     Parameters
@@ -690,11 +691,15 @@ def render_png(url: str, png, width: int = 800, height: int = 600, budget_ms: in
         Window size (pixels).
     budget_ms : int
         Virtual time the page runs before the screenshot (ms).
+    timeout_s : float
+        Wall time one chromium run may take (s); a run takes a few seconds.
+    attempts : int
+        chromium runs tried, each with a fresh profile, before giving up.
 
     Raises
     ------
     RuntimeError
-        chromium failed.
+        chromium failed, or hung in every attempt.
 
     Notes
     -----
@@ -702,15 +707,32 @@ def render_png(url: str, png, width: int = 800, height: int = 600, budget_ms: in
     carries ``data-srrr-ready="1"``); a budget of 1000 ms is plenty for the
     pages written here.  (chromium's ``--dump-dom`` would show that attribute,
     but together with ``--screenshot`` it can hang when the budget is short.)
+    Headless chromium also hangs now and then on a loaded machine (seen once in
+    CI: a run that normally takes seconds did not end in 90 s); such a run is
+    killed and retried.
     """
     png = Path(png)
     if "://" not in url:
         path, _, fragment = str(url).partition("#")
         url = Path(path).resolve().as_uri() + (f"#{fragment}" if fragment else "")
-    with tempfile.TemporaryDirectory(prefix="srrr-chromium-") as profile:
-        cmd = [find_chromium(), *CHROMIUM_FLAGS, f"--user-data-dir={profile}", f"--window-size={width},{height}",
-               f"--virtual-time-budget={int(budget_ms)}", f"--screenshot={png.resolve()}", url]
-        proc = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout_s)
-    if proc.returncode != 0 or not png.exists():
-        raise RuntimeError(f"chromium failed ({proc.returncode}): {proc.stderr[-2000:]}")
-    return png
+    chromium = find_chromium()
+    for attempt in range(1, max(1, attempts) + 1):
+        png.unlink(missing_ok=True)
+        with tempfile.TemporaryDirectory(prefix="srrr-chromium-") as profile:
+            cmd = [chromium, *CHROMIUM_FLAGS, f"--user-data-dir={profile}", f"--window-size={width},{height}",
+                   f"--virtual-time-budget={int(budget_ms)}", f"--screenshot={png.resolve()}", url]
+            # a session of its own, so that a hung run is killed with its renderer and GPU processes
+            proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                                    start_new_session=True)
+            try:
+                _, stderr = proc.communicate(timeout=timeout_s)
+            except subprocess.TimeoutExpired:
+                os.killpg(proc.pid, signal.SIGKILL)
+                proc.communicate()
+                if attempt < attempts:
+                    continue
+                raise RuntimeError(f"chromium hung: no screenshot of {url} within {timeout_s} s, "
+                                   f"{attempts} attempts") from None
+        if proc.returncode != 0 or not png.exists():
+            raise RuntimeError(f"chromium failed ({proc.returncode}): {stderr[-2000:]}")
+        return png

@@ -3,8 +3,11 @@
 The browser itself is tested in ``test_browser.py``.
 """
 
+import os
 import re
+import time
 import urllib.request
+from pathlib import Path
 
 import meshcat.transformations as mtf
 import numpy as np
@@ -283,3 +286,35 @@ def test_cli_serve_runs_until_interrupted(tmp_path, capsys, monkeypatch):
     assert any("/modes/mode 2 (" in c["path"] for c in viz.page_commands(page.read_text()))
     with pytest.raises(OSError):  # stopped: nothing listens there any more
         urllib.request.urlopen(seen["url"], timeout=5)
+
+
+def test_a_hung_chromium_is_killed_and_retried(tmp_path, monkeypatch):
+    """A stand-in chromium that hangs on its first run and, with its child, is killed; the retry works."""
+    fake = tmp_path / "chromium"
+    fake.write_text(
+        "#!/usr/bin/env python3\n"
+        "import pathlib, subprocess, sys, time\n"
+        "marker = pathlib.Path(sys.argv[0]).with_name('ran-once')\n"
+        "png = next(a.split('=', 1)[1] for a in sys.argv if a.startswith('--screenshot='))\n"
+        "if not marker.exists():\n"
+        "    marker.write_text('1')\n"
+        "    child = subprocess.Popen(['sleep', '300'])  # a renderer that would outlive a plain kill\n"
+        "    pathlib.Path(sys.argv[0]).with_name('child.pid').write_text(str(child.pid))\n"
+        "    time.sleep(300)\n"
+        "pathlib.Path(png).write_bytes(b'png')\n")
+    fake.chmod(0o755)
+    monkeypatch.setenv("SRRR_PIN_CHROMIUM", str(fake))
+    out = viz.render_png(str(tmp_path / "page.html"), tmp_path / "shot.png", timeout_s=3, attempts=2)
+    assert out.read_bytes() == b"png"
+    child = int((tmp_path / "child.pid").read_text())
+    for _ in range(50):  # killed: gone, or a zombie until something reaps it
+        stat = Path(f"/proc/{child}/stat")
+        if not stat.exists() or stat.read_text().rpartition(")")[2].split()[0] == "Z":
+            break
+        time.sleep(0.1)
+    else:
+        os.kill(child, 9)
+        pytest.fail("the hung run's child process survived")
+    (tmp_path / "ran-once").unlink()
+    with pytest.raises(RuntimeError, match=r"chromium hung: no screenshot .* within 1 s, 1 attempts"):
+        viz.render_png(str(tmp_path / "page.html"), tmp_path / "shot.png", timeout_s=1, attempts=1)

@@ -1201,23 +1201,16 @@ def _calibrate(measured, families, parameters, elements, max_effects, n_folds, f
             chosen = [c for c in chosen if scores[c.name] >= SCREEN_MIN]
         if not chosen:
             break
+        # whole families at once, from their start values (see family_blocks)
+        blocks = [b for b in family_blocks(library, current.spec) if n_cur + len(b) <= max_effects]
         if bar:
-            bar.total += len(chosen)
+            bar.total += len(chosen) + len(blocks)
             bar.set_postfix_str(f"step {step}")
             bar.refresh()
         jobs = [(measured, current.spec.plus(c), parameters, elements, folds,
                  np.concatenate([current.x, starts[c.name]]), 0) for c in chosen]
-        # whole families at once, from their start values (see family_blocks)
-        blocks = [b for b in family_blocks(library, current.spec) if n_cur + len(b) <= max_effects]
-        if bar and blocks:
-            bar.total += len(blocks)
-            bar.refresh()
-        for block in blocks:
-            spec = current.spec
-            for c in block:
-                spec = spec.plus(c)
-            jobs.append((measured, spec, parameters, elements, folds,
-                         np.concatenate([current.x] + [[p.x0 for p in c.params] for c in block]), 0))
+        jobs += [(measured, Spec(current.spec.candidates + block), parameters, elements, folds,
+                  np.concatenate([current.x, Spec(block).x0()]), 0) for block in blocks]
         step_fits = runner.map(jobs, bar.update if bar else None)
         # two additions at once: every compatible pair of the best fitted ones, from their values
         pair_jobs = []
@@ -1235,7 +1228,7 @@ def _calibrate(measured, families, parameters, elements, max_effects, n_folds, f
                     x = np.concatenate([fa.x, fb.x[len(current.x):]])
                     pair_jobs.append((measured, spec, parameters, elements, folds, x, 0))
         # swaps: the best new candidates in place of each effect already selected (undoes an early mistake)
-        if step > 1 and n_cur < max_effects:
+        if step > 1:
             for c in sorted(chosen, key=lambda c: -scores[c.name])[:SWAP_SOURCES]:
                 for k in range(len(current.spec.candidates)):
                     keep = current.spec.candidates[:k] + current.spec.candidates[k + 1:]

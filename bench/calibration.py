@@ -22,7 +22,7 @@ import time  # noqa: E402
 
 from srrr_pin import JointCompliance, build_model, named_pose  # noqa: E402
 from srrr_pin.calibration import calibrate, selected_effects_json  # noqa: E402
-from srrr_pin.synthetic import synthesize, workspace_poses  # noqa: E402
+from srrr_pin.references.synthetic import synthesize, workspace_poses  # noqa: E402
 
 TRUTH = JointCompliance("B", 8.0e4)
 

@@ -43,10 +43,10 @@ import tracemalloc  # noqa: E402
 import numpy as np  # noqa: E402
 
 from srrr_pin import build_model, named_pose, set_pose  # noqa: E402
-from srrr_pin.assembly import assemble  # noqa: E402
-from srrr_pin.fe_reference import reference_modes  # noqa: E402
-from srrr_pin.modal import frequencies_hz, solve_eigen  # noqa: E402
-from srrr_pin.workspace import DEFAULT_Z, compute_map, grid_poses, parse_range  # noqa: E402
+from srrr_pin.core.assembly import assemble  # noqa: E402
+from srrr_pin.core.modal import frequencies_hz, solve_eigen  # noqa: E402
+from srrr_pin.references.opensees import reference_modes  # noqa: E402
+from srrr_pin.studies.workspace import DEFAULT_Z, compute_map, grid_poses, parse_range  # noqa: E402
 
 #: The user's OpenSees model: Penalty handler, 6 + 2 modes asked, nodal platform mass.
 COMPETENT = dict(constraints="Penalty", margin=2, platform_mass="nodal")
@@ -235,7 +235,7 @@ def main():
         base = base or wall
         print(f"  {label:66s}{wall:9.2f} ms/pose {base / wall:6.1f}x   dev vs exact {dev(f, f_b[::args.subset]):.1e}")
 
-    from srrr_pin.sweep import run_sweep
+    from srrr_pin.studies.sweep import run_sweep
 
     spec = sweep_spec(2 if args.quick else args.designs)
     serial = run_sweep(spec, "serial")

@@ -5,13 +5,15 @@ coupled through global independent generalized coordinates, with the kinematics
 and rigid-body inertia taken from a generated URDF through Pinocchio.
 """
 
-from .assembly import assemble
-from .effects import FootCompliance, JointCompliance, JointMass, Material, Payload, RodStiffness
+from .core.assembly import assemble
+from .core.effects import FootCompliance, JointCompliance, JointMass, Material, Payload, RodStiffness
+from .core.kinematics import Pose, inverse_kinematics, named_pose
+from .core.modal import compute_modes, natural_frequencies
+from .core.model import Data, Model, build_model, set_pose
+from .core.parameters import Parameters
 from .errors import DataFormatError, ModelFileError, PoseError, SrrrPinError
-from .kinematics import Pose, inverse_kinematics, named_pose, read_poses
-from .modal import compute_modes, natural_frequencies
-from .model import Data, Model, build_model, load_model, save_model, set_pose
-from .parameters import Parameters
+from .io.model_file import load_model, save_model
+from .io.poses import read_poses
 
 __version__ = "0.1.0"
 

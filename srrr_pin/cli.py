@@ -6,8 +6,8 @@
 from __future__ import annotations
 
 import argparse
-import csv
 import json
+import math
 import sys
 from pathlib import Path
 
@@ -26,7 +26,8 @@ def _add_model_options(p: argparse.ArgumentParser) -> None:
 
 def model_from_args(args):
     """The model selected by ``--model``, ``--elements`` and ``--mass``."""
-    from .model import build_model, load_model
+    from .core.model import build_model
+    from .io.model_file import load_model
 
     if args.model is not None:
         return load_model(args.model, args.elements, args.mass)
@@ -35,46 +36,18 @@ def model_from_args(args):
 
 
 def poses_from_args(args, model) -> list:
-    from .kinematics import named_pose, read_poses
+    from .core.kinematics import named_pose
+    from .io.poses import read_poses
 
     if args.poses is not None:
         return read_poses(args.poses, model.parameters)
     return [named_pose(args.pose, model.parameters)]
 
 
-def predict(model, poses, n_modes: int, progress: bool = False) -> list:
-    """Frequencies of ``model`` at each pose: list of ``{"pose", "dof", "freq_hz"}``."""
-    from .modal import compute_modes
-    from .model import set_pose
-
-    data = model.createData()
-    out = []
-    iterator = poses
-    if progress and len(poses) > 1:
-        from tqdm import tqdm
-
-        iterator = tqdm(poses, desc="poses", unit="pose", file=sys.stderr)
-    for pose in iterator:
-        set_pose(model, data, pose)
-        f, _ = compute_modes(model, data, n_modes)
-        out.append({"pose": pose.name, "dof": model.n_dof, "freq_hz": [float(x) for x in f]})
-    return out
-
-
-def write_frequency_csv(path, results) -> None:
-    """``pose,mode,freq_hz`` rows."""
-    with open(path, "w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(["pose", "mode", "freq_hz"])
-        for r in results:
-            for k, f in enumerate(r["freq_hz"], start=1):
-                w.writerow([r["pose"], k, repr(f)])
-
-
 def cmd_urdf(args) -> int:
-    from .model import load_model
-    from .parameters import Parameters
-    from .urdf import urdf_string, write_urdf
+    from .core.parameters import Parameters
+    from .core.urdf import urdf_string, write_urdf
+    from .io.model_file import load_model
 
     params = load_model(args.model).parameters if args.model else Parameters()
     if args.out is None:
@@ -86,6 +59,9 @@ def cmd_urdf(args) -> int:
 
 
 def cmd_modes(args) -> int:
+    from .core.modal import predict
+    from .io.tables import write_frequency_csv
+
     model = model_from_args(args)
     if args.modes < 1 or args.modes > model.n_dof:
         raise SrrrPinError(f"--modes must lie in 1..{model.n_dof}, got {args.modes}")
@@ -105,13 +81,13 @@ def cmd_modes(args) -> int:
 
 
 def cmd_paper(args) -> int:
-    from .paper import format_table2, table2
+    from .studies.paper import format_table2, table2
 
     rows = table2(opensees=not args.no_opensees)
     print("Table 2 of Wang et al. (2025) side by side with srrr-pin (stated parameters).")
     print(format_table2(rows))
     if args.investigate:
-        from .paper import investigate
+        from .studies.paper import investigate
 
         print()
         print(investigate())
@@ -120,8 +96,8 @@ def cmd_paper(args) -> int:
 
 def cmd_animate(args) -> int:
     from . import visualization as viz
-    from .kinematics import named_pose
-    from .model import set_pose
+    from .core.kinematics import named_pose
+    from .core.model import set_pose
 
     if args.out is None and not args.serve:
         raise SrrrPinError("animate: give --out FILE.html (a static page) or --serve (a live meshcat server)")
@@ -148,9 +124,9 @@ def cmd_animate(args) -> int:
 
 
 def cmd_mac(args) -> int:
-    from .fe_mac import fe_mac, fig7, format_fe_mac
-    from .kinematics import named_pose
-    from .model import set_pose
+    from .core.kinematics import named_pose
+    from .core.model import set_pose
+    from .references.fe_mac import fe_mac, fig7, format_fe_mac
 
     if args.out is not None and not args.out.parent.is_dir():
         raise SrrrPinError(f"--out {args.out}: directory {args.out.parent} does not exist")
@@ -188,13 +164,13 @@ def cmd_calibrate(args) -> int:
     import os
 
     from .calibration import CALIBRATION_ELEMENTS, MAX_EFFECTS, calibrate
-    from .calibration_report import write_outputs
-    from .measured import read_measured
-    from .parameters import Parameters
+    from .calibration.report import write_outputs
+    from .core.parameters import Parameters
+    from .io.measured import read_measured
 
     params = Parameters()
     if args.model is not None:
-        from .model import load_model
+        from .io.model_file import load_model
 
         params = load_model(args.model).parameters
     measured = read_measured(args.data_dir, params)
@@ -214,38 +190,32 @@ def cmd_calibrate(args) -> int:
 
 def cmd_validate(args) -> int:
     """Compare a model's predictions with measured frequencies at other poses."""
-    import numpy as np
-
-    from .errors import DataFormatError
-    from .kinematics import read_poses
-    from .measured import read_modes
-    from .model import build_model, load_model
-    from .pairing import pair_modes
+    from .calibration.validation import validate
+    from .core.model import build_model
+    from .io.measured import read_modes
+    from .io.model_file import load_model
+    from .io.poses import read_poses
 
     model = load_model(args.model) if args.model else build_model()
     poses = read_poses(args.poses, model.parameters)
-    measured = read_modes(args.modes, [p.name for p in poses])
-    nominal = build_model(model.parameters, (), model.elements_per_rod, model.mass)
-    rows = {}
-    for label, m in (("nominal", nominal), ("model", model)):
-        errs = []
-        for r in predict(m, poses, min(m.n_dof, max(int(measured[p.name].labels.max()) for p in poses) + 4)):
-            pm = measured[r["pose"]]
-            pr = pair_modes(pm.freq_hz, r["freq_hz"])
-            errs.extend(100 * (np.array(r["freq_hz"])[list(pr.index)] / pm.freq_hz - 1))
-        rows[label] = np.array(errs)
-    if not rows["model"].size:
-        raise DataFormatError("no frequencies to compare", args.modes)
-    for label, e in rows.items():
-        print(f"{label:8s} frequency error on {len(poses)} poses ({e.size} modes): RMS {np.sqrt(np.mean(e**2)):.3f} %, "
-              f"max {np.abs(e).max():.3f} %")
+    rows = validate(model, poses, read_modes(args.modes, [p.name for p in poses]), source=args.modes)
+    for label, m in rows.items():
+        print(f"{label:8s} frequency error on {len(poses)} poses ({m.n_f} modes): RMS {m.freq_rms_pct:.3f} %, "
+              f"max {m.freq_max_pct:.3f} %")
     return 0
 
+
 def cmd_map(args) -> int:
-    from .workspace import DEFAULT_Z, compute_map, parse_range, write_map
+    from .studies.workspace import DEFAULT_Z, compute_map, parse_range, write_map
 
     model = model_from_args(args)
-    xs = parse_range(args.xy_range)
+    xs = parse_range(args.xy_range, "--xy-range")
+    if args.z is not None and not math.isfinite(args.z):
+        raise SrrrPinError(f"--z must be finite, got {args.z!r}")
+    if not 1 <= args.modes <= model.n_dof:
+        raise SrrrPinError(f"--modes must lie in 1..{model.n_dof}, got {args.modes}")
+    if args.rod_modes is not None and args.rod_modes < 0:
+        raise SrrrPinError(f"--rod-modes must be an integer >= 0, got {args.rod_modes!r}")
     wmap = compute_map(model, args.pose, xs, xs, DEFAULT_Z[args.pose] if args.z is None else args.z, args.modes,
                        exact=args.exact, rod_modes=args.rod_modes, progress=True)
     paths = write_map(args.out, wmap)
@@ -259,7 +229,7 @@ def cmd_map(args) -> int:
 
 
 def cmd_reductions(args) -> int:
-    from .reductions import format_table3, table3
+    from .studies.paper import format_table3, table3
 
     model = model_from_args(args)
     print("Table 3 of Wang et al. (2025): reductions over the same assembly, side by side with the paper.")
@@ -270,7 +240,7 @@ def cmd_reductions(args) -> int:
 
 
 def cmd_sweep(args) -> int:
-    from .sweep import load_spec, run_sweep, write_results
+    from .studies.sweep import load_spec, run_sweep, write_results
 
     if args.workers < 1:
         raise SrrrPinError(f"--workers must be >= 1, got {args.workers}")
@@ -366,8 +336,8 @@ def build_parser() -> argparse.ArgumentParser:
     _add_model_options(p)
     p.set_defaults(func=cmd_mac)
 
-    from .fastpath import DEFAULT_ROD_MODES
-    from .workspace import DEFAULT_XY_RANGE
+    from .studies.fastpath import DEFAULT_ROD_MODES
+    from .studies.workspace import DEFAULT_XY_RANGE
 
     p = sub.add_parser("map", help="workspace map of the natural frequencies (paper Fig. 8)")
     p.add_argument("--pose", choices=("paper1", "paper2"), default="paper1",

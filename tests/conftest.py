@@ -3,7 +3,7 @@
 import pytest
 
 from srrr_pin import Pose, build_model, named_pose
-from srrr_pin.kinematics import pose_from_angles
+from srrr_pin.core.kinematics import pose_from_angles
 
 
 def sample_poses():

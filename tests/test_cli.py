@@ -6,7 +6,8 @@ import json
 import pytest
 
 from srrr_pin.cli import main
-from srrr_pin.kinematics import POSE_COLUMNS, named_pose, write_poses
+from srrr_pin.core.kinematics import POSE_COLUMNS, named_pose
+from srrr_pin.io.poses import write_poses
 
 
 def run(capsys, *args):

@@ -1,0 +1,230 @@
+"""Candidate effects: how parameter values become effect records, and which combinations are fitted.
+
+Every candidate is read from the family table (:data:`srrr_pin.core.effects.FAMILY_TABLE`):
+its parameters (:class:`~srrr_pin.core.effects.Strength`: start, bounds, log or linear,
+where the effect vanishes) and its sites, globally (one value for all limbs) and
+locally (one joint, foot or rod of one limb).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from ..core.effects import FAMILIES, FAMILY, FAMILY_TABLE, validate_effects
+from ..core.parameters import JOINT_NAMES, LIMBS, ROD_NAMES
+from ..errors import ModelFileError, SrrrPinError
+
+
+@dataclass(frozen=True)
+class Candidate:
+    """A candidate effect at a granularity: how parameter values become effect records.
+
+    Attributes
+    ----------
+    name : str
+        e.g. ``'joint_compliance B (all limbs)'``, ``'rod_stiffness limb 3 BC'``.
+    family : str
+    scope : str
+        ``'global'`` or ``'local'``.
+    params : tuple of Strength
+    template : object
+        An effect record; its parameter fields are replaced by the values.
+    """
+
+    name: str
+    family: str
+    scope: str
+    params: tuple
+    template: object
+
+    def effect(self, values):
+        """The effect record for parameter ``values`` (physical)."""
+        kw = {}
+        vec = {}
+        for p, v in zip(self.params, values):
+            if p.index is None:
+                kw[p.key] = float(v)
+            else:
+                vec.setdefault(p.key, list(getattr(self.template, p.key)))[p.index] = float(v)
+        kw.update({k: tuple(v) for k, v in vec.items()})
+        return replace(self.template, **kw)
+
+
+def _scopes():
+    """(limb, scope, label): all limbs first, then each limb."""
+    return [("all", "global", "all limbs")] + [(limb, "local", f"limb {limb}") for limb in LIMBS]
+
+
+def family_sites(family) -> list:
+    """The candidates' sites of a family row: (name suffix, scope, record fields), in library order."""
+    if family.site == "joint":
+        return [(f" {joint} ({label})", scope, {"joint": joint, "limb": limb})
+                for joint in JOINT_NAMES for limb, scope, label in _scopes()]
+    if family.site == "limb":
+        return [(f" ({label})", scope, {"limb": limb}) for limb, scope, label in _scopes()]
+    if family.site == "rod":
+        return ([(f" {rod} (all limbs)", "global", {"rod": rod, "limb": "all"}) for rod in ROD_NAMES]
+                + [(f" limb {limb} {rod}", "local", {"rod": rod, "limb": limb}) for limb in LIMBS for rod in ROD_NAMES])
+    return [("", "global", {})]
+
+
+def candidate_library(families=None) -> list:
+    """All candidates of the spec's families (or of ``families``), global and local."""
+    families = list(FAMILIES) if families is None else list(families)
+    unknown = [f for f in families if f not in FAMILIES]
+    if unknown:
+        raise SrrrPinError(f"unknown effect famil{'y' if len(unknown) == 1 else 'ies'} {unknown}; "
+                           f"known: {sorted(FAMILIES)}")
+    out = []
+    for name in families:
+        family = FAMILY[name]
+        for suffix, scope, site in family_sites(family):
+            out.append(Candidate(name + suffix, name, scope, family.strengths, family.template(**site)))
+    return out
+
+
+def weak_effects(base_effects, families) -> tuple:
+    """Every candidate site of ``families`` at a vanishing strength, where ``base_effects`` leave it free.
+
+    The screening's superset model holds these so that all candidates share one set
+    of coordinates.  Order: per limb its joints, then its foot; robot-wide records last.
+    """
+    taken = {(e.family, limb, getattr(e, "joint", None)) for e in base_effects if hasattr(e, "limbs")
+             for limb in e.limbs()}
+    rows = [f for f in FAMILY_TABLE if f.name in set(families)]
+    out = []
+    for limb in LIMBS:
+        for joint in JOINT_NAMES:
+            for f in rows:
+                if f.site == "joint" and (f.name, limb, joint) not in taken and f.weak_record(joint=joint) is not None:
+                    out.append(f.weak_record(joint=joint, limb=limb))
+        for f in rows:
+            if f.site == "limb" and (f.name, limb, None) not in taken and f.weak_record() is not None:
+                out.append(f.weak_record(limb=limb))
+    for f in rows:
+        if f.site == "robot" and f.weak_record() is not None:
+            out.append(f.weak_record())
+    return tuple(out)
+
+
+def without_covered(weak, template) -> tuple:
+    """``weak`` without the vanishing-strength records the candidate ``template`` covers."""
+    limbs = set(template.limbs()) if hasattr(template, "limbs") else None
+    out = []
+    for e in weak:
+        same = type(e) is type(template) and (not hasattr(e, "joint") or e.joint == template.joint)
+        if same and (limbs is None or set(e.limbs()) <= limbs):
+            continue
+        out.append(e)
+    return tuple(out)
+
+
+def strength_path(ps, n: int) -> np.ndarray:
+    """Internal values of parameters ``ps`` along their path from weak to strong, shape (n, len(ps)).
+
+    Signed parameters (springs, masses) move together from where their effect
+    vanishes towards their other bound; with only factors, the first factor
+    scans its range and the others stay neutral.
+    """
+    z0 = np.array([p.to_z(p.neutral) for p in ps])
+    signed = [i for i, p in enumerate(ps) if p.sign != 0]
+    path = np.repeat(z0[None, :], n, axis=0)
+    for k, t in enumerate(np.linspace(0.1, 0.9, n)):
+        if signed:
+            for i in signed:
+                far = ps[i].to_z(ps[i].lower if ps[i].sign < 0 else ps[i].upper)
+                path[k, i] = z0[i] + t * (far - z0[i])
+        else:
+            path[k, 0] = ps[0].to_z(ps[0].lower) + t * (ps[0].to_z(ps[0].upper) - ps[0].to_z(ps[0].lower))
+    return path
+
+
+def scan_values(cand: Candidate, n: int) -> list:
+    """Parameter values along the candidate's path from weak to strong (:func:`strength_path`)."""
+    return [np.array([p.to_x(v) for p, v in zip(cand.params, z)]) for z in strength_path(cand.params, n)]
+
+
+@dataclass(frozen=True)
+class Spec:
+    """A combination of candidates identified together (the model being fitted)."""
+
+    candidates: tuple = ()
+
+    @property
+    def params(self) -> tuple:
+        return tuple(p for c in self.candidates for p in c.params)
+
+    @property
+    def name(self) -> str:
+        return " + ".join(c.name for c in self.candidates) or "none"
+
+    @property
+    def families(self) -> list:
+        out = []
+        for c in self.candidates:
+            if c.family not in out:
+                out.append(c.family)
+        return out
+
+    def effects(self, x) -> tuple:
+        out, i = [], 0
+        for c in self.candidates:
+            n = len(c.params)
+            out.append(c.effect(x[i:i + n]))
+            i += n
+        return tuple(out)
+
+    def x0(self) -> np.ndarray:
+        return np.array([p.start for p in self.params])
+
+    def bounds_z(self):
+        ps = self.params
+        return (np.array([p.to_z(p.lower) for p in ps]), np.array([p.to_z(p.upper) for p in ps]))
+
+    def to_z(self, x):
+        return np.array([p.to_z(v) for p, v in zip(self.params, x)])
+
+    def to_x(self, z):
+        return np.array([p.to_x(v) for p, v in zip(self.params, z)])
+
+    def plus(self, *candidates) -> Spec:
+        return Spec(self.candidates + tuple(candidates))
+
+    def without(self, k: int) -> Spec:
+        """The spec without its k-th candidate."""
+        return Spec(self.candidates[:k] + self.candidates[k + 1:])
+
+
+def conflicts(spec: Spec, candidate: Candidate) -> bool:
+    """True if ``candidate`` cannot be added to ``spec`` (same joint, foot, rod or family twice)."""
+    try:
+        validate_effects(spec.effects(spec.x0()) + (candidate.template,))
+    except ModelFileError:
+        return True
+    return any(c.name == candidate.name for c in spec.candidates)
+
+
+def family_blocks(library, current: Spec) -> list:
+    """Per family, all its global candidates together: one block per family that has several.
+
+    The spec's families are parametrised per joint or per rod (``joint_compliance``:
+    k_A, k_B, k_C); effects of one family often come together (a reducer in every
+    joint) and each alone explains little, so a forward search adding one at a time
+    would not find them.  Candidates that clash with ``current`` are left out.
+
+    Returns
+    -------
+    list of tuple of Candidate
+    """
+    blocks = []
+    for family in dict.fromkeys(c.family for c in library):
+        spec, block = current, []
+        for c in library:
+            if c.family == family and c.scope == "global" and not conflicts(spec, c):
+                block.append(c)
+                spec = spec.plus(c)
+        if len(block) > 1:
+            blocks.append(tuple(block))
+    return blocks

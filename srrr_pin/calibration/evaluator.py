@@ -1,0 +1,436 @@
+"""A spec against measured data: the model at the sensors, pairing, residuals, Jacobians, metrics.
+
+Per pose the evaluator holds a :class:`~srrr_pin.core.model.Data` with the pose set,
+the sensor matrix S (model coordinates -> sensor displacements) and K, M of a
+reference model; K and M at other parameter values are the reference plus
+:func:`~srrr_pin.core.assembly.assemble_difference` (the exact difference of the
+terms that change).  The weights of the residuals (:class:`Weights`) are an
+argument of every call, never state.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..core.assembly import assemble, assemble_difference
+from ..core.interpolation import sensor_matrix
+from ..core.modal import frequencies_hz, margin_for, solve_eigen
+from ..core.model import build_model, set_pose
+from ..core.parameters import Parameters
+from ..correlation.pairing import pair_modes
+from .candidates import Spec
+
+
+@dataclass(frozen=True)
+class Weights:
+    """How residuals are weighted: the noise levels, and whether shapes count.
+
+    Attributes
+    ----------
+    sigma_f : float
+        Relative frequency noise (1: 100 %).
+    sigma_s : float
+        Noise of one component of a unit-norm measured shape.
+    use_shapes : bool
+        Whether residuals include the shapes (off in the frequency-only first stage of a fit).
+    """
+
+    sigma_f: float = 0.01
+    sigma_s: float = 0.03
+    use_shapes: bool = True
+
+
+def pose_residual(freq, shapes, f_model, A_model, pairing):
+    """Residuals of one pose's measured modes against their paired model modes.
+
+    Parameters
+    ----------
+    freq : ndarray, shape (m,)
+        Measured frequencies (Hz).
+    shapes : ndarray, shape (m, L), or None
+        Measured shapes, unit norm over their valid components, NaN elsewhere.
+    f_model : ndarray, shape (n,)
+        Model frequencies (Hz).
+    A_model : ndarray, shape (L, n), or None
+        Model shapes at the sensors (S Phi).
+    pairing : Pairing
+        Measured mode j -> model mode ``index[j]`` within its group ``groups[j]``.
+
+    Returns
+    -------
+    freq_rel : ndarray, shape (m,)
+        f_model / f_measured - 1 of the paired modes.
+    shape_res : list of ndarray or None
+        Per measured mode the part of its shape outside the paired model (sub)space
+        (None where the mode has no shape); ``|r|^2 = 1 - MAC``.
+    macs : ndarray, shape (m,), or None
+        1 - |r|^2 (NaN where no shape).
+    """
+    fr = f_model[list(pairing.index)] / freq - 1.0
+    if shapes is None:
+        return fr, [], None
+    shape_res, macs = [], np.full(len(freq), np.nan)
+    for j, g in enumerate(pairing.groups):
+        mask = ~np.isnan(shapes[j])
+        if not mask.any():
+            shape_res.append(None)
+            continue
+        psi = shapes[j, mask]
+        Q, _ = np.linalg.qr(A_model[mask][:, list(g)])
+        r = psi - Q @ (Q.T @ psi)
+        shape_res.append(r)
+        macs[j] = 1.0 - float(r @ r)
+    return fr, shape_res, macs
+
+
+@dataclass
+class PoseWork:
+    """What the evaluator keeps per measured pose."""
+
+    name: str
+    data: object
+    S: np.ndarray  # (3 n_sensors, n)
+    freq: np.ndarray  # measured (m,)
+    shapes: np.ndarray | None  # (m, L) normalised over valid components, NaN elsewhere
+    n_model: int  # model modes paired against: the highest measured label plus the margin
+    K0: object = None
+    M0: object = None
+
+
+@dataclass
+class ModalState:
+    """Full eigen solution of a pose: lam (n,), Phi (n, n), f (n,) Hz, A = S Phi (L, n)."""
+
+    lam: np.ndarray
+    Phi: np.ndarray
+    f: np.ndarray
+    A: np.ndarray
+
+
+def normalise_shapes(shapes) -> np.ndarray | None:
+    """Measured shapes (m, sensors, 3) flattened to (m, L), each of unit norm over its valid components."""
+    if shapes is None:
+        return None
+    flat = shapes.reshape(shapes.shape[0], -1).copy()
+    for j in range(flat.shape[0]):
+        mask = ~np.isnan(flat[j])
+        if mask.any():
+            flat[j, mask] /= np.linalg.norm(flat[j, mask])
+    return flat
+
+
+def modes_to_pair(highest_label: int, n_dof: int) -> int:
+    """Model modes a pose's measured modes are paired against (missing modes leave gaps)."""
+    return min(n_dof, int(highest_label) + margin_for(int(highest_label)))
+
+
+class Evaluator:
+    """Residuals and Jacobians of one :class:`~srrr_pin.calibration.candidates.Spec` against measured data.
+
+    Parameters
+    ----------
+    measured : MeasuredData
+    spec : Spec
+    parameters : Parameters
+    elements : int
+        Elements per rod.
+    x_ref : ndarray, optional
+        Parameter values of the reference model (default: the spec's start values).
+    fixed_effects : tuple
+        Effects held in every model (not identified).
+    mass : {'consistent', 'paper'}
+        Element mass matrix.
+    """
+
+    def __init__(self, measured, spec: Spec, parameters: Parameters, elements: int, x_ref=None, fixed_effects=(),
+                 mass: str = "consistent"):
+        self.measured = measured
+        self.mass = mass
+        self.spec = spec
+        self.fixed_effects = tuple(fixed_effects)
+        self.parameters = parameters
+        self.elements = elements
+        self.x_ref = spec.x0() if x_ref is None else np.asarray(x_ref, dtype=float)
+        self.model_ref = self.model(self.x_ref)
+        self.poses = {}
+        for pose in measured.poses:
+            pm = measured.modes[pose.name]
+            data = self.model_ref.createData()
+            set_pose(self.model_ref, data, pose)
+            K0, M0 = assemble(self.model_ref, data)
+            K0, M0 = K0.toarray(), M0.toarray()
+            S = sensor_matrix(self.model_ref, data, measured.sensors)
+            self.poses[pose.name] = PoseWork(pose.name, data, S, pm.freq_hz, normalise_shapes(pm.shapes),
+                                             modes_to_pair(pm.labels.max(), self.model_ref.n_dof), K0, M0)
+        self._modal_key, self._modal = None, None
+        self._pairing_key, self._pairing = None, {}
+
+    def model(self, x):
+        return build_model(self.parameters, self.fixed_effects + self.spec.effects(x), self.elements, self.mass)
+
+    def matrices(self, x, name):
+        w = self.poses[name]
+        model = self.model(x)
+        if model is self.model_ref or model.effects == self.model_ref.effects:
+            return w.K0, w.M0
+        dK, dM = assemble_difference(self.model_ref, model, w.data, dense=True)
+        return w.K0 + dK, w.M0 + dM
+
+    def modal(self, x) -> dict:
+        """Full eigen solutions at ``x`` for every pose (cached for the last x)."""
+        key = tuple(np.asarray(x, dtype=float))
+        if self._modal_key == key:
+            return self._modal
+        out = {}
+        for name, w in self.poses.items():
+            lam, Phi = solve_eigen(*self.matrices(x, name), solver="dense")
+            lam = np.clip(lam, 0.0, None)
+            out[name] = ModalState(lam, Phi, frequencies_hz(lam), w.S @ Phi)
+        self._modal_key, self._modal = key, out
+        return out
+
+    def pair(self, x, names=None) -> dict:
+        """Pairing of every pose's measured modes at ``x`` (cached with the modal solution)."""
+        states = self.modal(x)
+        if self._pairing_key != self._modal_key:
+            self._pairing_key, self._pairing = self._modal_key, {}
+        cache = self._pairing
+        out = {}
+        for name in names or self.poses:
+            if name not in cache:
+                w, st = self.poses[name], states[name]
+                K = w.n_model
+                cache[name] = pair_modes(w.freq, st.f[:K], w.shapes, st.A[:, :K] if w.shapes is not None else None)
+            out[name] = cache[name]
+        return out
+
+    # --- residuals -----------------------------------------------------------------------------
+    def parts(self, x, pairing, names=None):
+        """Unweighted residuals per pose: :func:`pose_residual` at ``x``."""
+        states = self.modal(x)
+        out = {}
+        for name in names or self.poses:
+            w, st = self.poses[name], states[name]
+            out[name] = pose_residual(w.freq, w.shapes, st.f, st.A, pairing[name])
+        return out
+
+    def residual(self, z, weights: Weights, pairing=None, names=None) -> np.ndarray:
+        """Weighted residuals at ``z``; ``pairing=None`` pairs the modes at ``z`` itself."""
+        x = self.spec.to_x(z)
+        if pairing is None:
+            pairing = self.pair(x, names)
+        chunks = []
+        for fr, shape_res, _ in self.parts(x, pairing, names).values():
+            chunks.append(fr / weights.sigma_f)
+            if weights.use_shapes:
+                chunks.extend(r / weights.sigma_s for r in shape_res if r is not None)
+        return np.concatenate(chunks) if chunks else np.zeros(0)
+
+    def derivative_matrices(self, x, name, fd_step: float):
+        """dK/dz_i, dM/dz_i at ``x`` for pose ``name`` (finite differences of the changed terms)."""
+        z = self.spec.to_z(x)
+        model = self.model(x)
+        w = self.poses[name]
+        out = []
+        for i, p in enumerate(self.spec.params):
+            h = fd_step if p.log else fd_step * 0.1
+            zp = z.copy()
+            zp[i] += h
+            dK, dM = assemble_difference(model, self.model(self.spec.to_x(zp)), w.data, dense=True)
+            out.append((dK / h, dM / h))
+        return out
+
+    def jacobian(self, z, weights: Weights, pairing=None, names=None, fd_step: float = 1e-6) -> np.ndarray:
+        """Weighted residual Jacobian at ``z`` (d residual / d z), shape (residuals, parameters)."""
+        x = self.spec.to_x(z)
+        names = list(names or self.poses)
+        if pairing is None:
+            pairing = self.pair(x, names)
+        derivatives = {n: self.derivative_matrices(x, n, fd_step) for n in names}
+        return self.jacobian_from(x, weights, pairing, derivatives, names)
+
+    def jacobian_from(self, x, weights: Weights, pairing, derivatives: dict, names) -> np.ndarray:
+        """Weighted residual Jacobian for given ``derivatives[pose] = [(dK_i, dM_i), ...]``.
+
+        Eigenvalue derivatives ``phi^T (dK - lam dM) phi``; eigenvector derivatives by
+        the full modal expansion, leaving out the mode's own group (whose rotation does
+        not change the compared subspace).
+        """
+        states = self.modal(x)
+        rows = []
+        for name in names:
+            w, st, pr = self.poses[name], states[name], pairing[name]
+            derivs = derivatives[name]
+            group_of = {k: g for g in pr.groups for k in g}
+            idx = sorted(group_of)
+            pos = {k: i for i, k in enumerate(idx)}
+            Phi_k = st.Phi[:, idx]
+            lam = st.lam
+            dlam = np.zeros((len(derivs), len(idx)))
+            dphi = np.zeros((len(derivs), st.Phi.shape[0], len(idx)))
+            for i, (dK, dM) in enumerate(derivs):
+                P = st.Phi.T @ (dK @ Phi_k)
+                Q = st.Phi.T @ (dM @ Phi_k)
+                for c, k in enumerate(idx):
+                    F = P[:, c] - lam[k] * Q[:, c]
+                    dlam[i, c] = F[k]
+                    others = np.ones(lam.size, dtype=bool)
+                    others[list(group_of[k])] = False
+                    coef = np.zeros(lam.size)
+                    coef[others] = F[others] / (lam[k] - lam[others])
+                    coef[k] = -0.5 * Q[k, c]
+                    dphi[i, :, c] = st.Phi @ coef
+            df = dlam / (8 * np.pi**2 * np.maximum(st.f[idx], 1e-12))
+            rows.append(np.array([df[:, pos[k]] / w.freq[j] for j, k in enumerate(pr.index)]) / weights.sigma_f)
+            if w.shapes is None or not weights.use_shapes:
+                continue
+            for j, g in enumerate(pr.groups):
+                mask = ~np.isnan(w.shapes[j])
+                if not mask.any():
+                    continue
+                psi = w.shapes[j, mask]
+                A = st.A[mask][:, list(g)]
+                Apinv = np.linalg.pinv(A)
+                I_P = np.eye(A.shape[0]) - A @ Apinv
+                a_psi, r_perp = Apinv @ psi, I_P @ psi
+                J = np.zeros((A.shape[0], len(derivs)))
+                for i in range(len(derivs)):
+                    dA = w.S[mask] @ dphi[i][:, [pos[k] for k in g]]
+                    # r = (I - P) psi, dP = (I - P) dA A+ + (A+)^T dA^T (I - P)
+                    J[:, i] = -(I_P @ (dA @ a_psi) + Apinv.T @ (dA.T @ r_perp))
+                rows.append(J / weights.sigma_s)
+        return np.vstack(rows) if rows else np.zeros((0, 0))
+
+    def shape_dofs(self, pairing, name) -> list:
+        """Per measured mode: the degrees of freedom of its shape residual (valid components - group size)."""
+        w, pr = self.poses[name], pairing[name]
+        if w.shapes is None:
+            return []
+        return [max(int((~np.isnan(w.shapes[j])).sum()) - len(g), 1) for j, g in enumerate(pr.groups)]
+
+    def counts(self, pairing, names=None):
+        """(N_f, N_s, N_c): frequencies, shape residual components (degrees of freedom), measured shapes."""
+        n_f = n_s = n_c = 0
+        for name in names or self.poses:
+            w = self.poses[name]
+            n_f += len(w.freq)
+            if w.shapes is not None:
+                for j, d in enumerate(self.shape_dofs(pairing, name)):
+                    if (~np.isnan(w.shapes[j])).any():
+                        n_s += d
+                        n_c += 1
+        return n_f, n_s, n_c
+
+
+# ---------------------------------------------------------------------------------------------
+@dataclass
+class Metrics:
+    """Error figures over a set of poses.
+
+    Attributes
+    ----------
+    freq_rms_pct, freq_max_pct : float
+        RMS and largest |relative frequency error| (%).
+    mac_mean : float or None
+        Mean MAC of paired modes with shapes.
+    sse_f, sse_s : float
+        Sums of squared relative frequency errors and of shape residuals (1 - MAC).
+    n_f, n_s : int
+        Number of frequencies and of shape residual components (their degrees of
+        freedom: white measurement noise on every sensor component).
+    n_c : int
+        Number of measured shapes.
+    per_pose : dict
+        pose -> {"freq_error_pct": [...], "mac": [...], "model_mode": [...]}.
+    """
+
+    freq_rms_pct: float
+    freq_max_pct: float
+    mac_mean: float | None
+    sse_f: float
+    sse_s: float
+    n_f: int
+    n_s: int
+    per_pose: dict = field(default_factory=dict)
+    n_c: int = 0
+
+    def summary(self) -> dict:
+        return {"freq_rms_pct": self.freq_rms_pct, "freq_max_pct": self.freq_max_pct, "mac_mean": self.mac_mean}
+
+    def log_likelihood_score(self) -> float:
+        """N_f ln(SSE_f / N_f) + N_s ln(SSE_s / N_s): -2 log L with the noise variances profiled out.
+
+        SSE_s / N_s is the shape noise variance per component.
+        """
+        out = self.n_f * math.log(max(self.sse_f, 1e-300) / self.n_f)
+        if self.n_s:
+            out += self.n_s * math.log(max(self.sse_s, 1e-300) / self.n_s)
+        return out
+
+    def mode_losses(self, sigma_f: float, sigma_s: float) -> np.ndarray:
+        """Per measured mode (poses in order): (f error / sigma_f)^2 + (1 - MAC) / sigma_s^2, shape (N_f,)."""
+        out = []
+        for p in self.per_pose.values():
+            fr = np.asarray(p["freq_error_pct"]) / 100.0
+            loss = (fr / sigma_f) ** 2
+            if p["mac"] is not None:
+                loss = loss + np.array([0.0 if m is None else 1.0 - m for m in p["mac"]]) / sigma_s**2
+            out.append(loss)
+        return np.concatenate(out) if out else np.zeros(0)
+
+
+def pooled_metrics(per_pose: dict, sse_s: float, n_f: int, n_s: int, n_c: int) -> Metrics:
+    """Metrics from per-pose records (``per_pose``) and the shape sums."""
+    fr = np.concatenate([np.asarray(p["freq_error_pct"]) / 100 for p in per_pose.values()])
+    macs = [v for p in per_pose.values() if p["mac"] is not None for v in p["mac"] if v is not None]
+    return Metrics(float(100 * np.sqrt(np.mean(fr**2))), float(100 * np.abs(fr).max()),
+                   float(np.mean(macs)) if macs else None, float(fr @ fr), sse_s, n_f, n_s, per_pose, n_c)
+
+
+def metrics(evaluator: Evaluator, x, pairing, names=None) -> Metrics:
+    """:class:`Metrics` of ``evaluator``'s spec at ``x`` over poses ``names`` (default: all)."""
+    names = list(names or evaluator.poses)
+    parts = evaluator.parts(x, pairing, names)
+    fr_all, macs_all, sse_s = [], [], 0.0
+    per_pose = {}
+    for name in names:
+        fr, shape_res, macs = parts[name]
+        fr_all.append(fr)
+        sse_s += sum(float(r @ r) for r in shape_res if r is not None)
+        if macs is not None:
+            macs_all.extend(m for m in macs if not np.isnan(m))
+        per_pose[name] = {"freq_error_pct": (100 * fr).tolist(),
+                          "mac": None if macs is None else [None if np.isnan(m) else float(m) for m in macs],
+                          "model_mode": [k + 1 for k in pairing[name].index]}
+    fr = np.concatenate(fr_all)
+    n_f, n_s, n_c = evaluator.counts(pairing, names)
+    return Metrics(float(100 * np.sqrt(np.mean(fr**2))), float(100 * np.abs(fr).max()),
+                   float(np.mean(macs_all)) if macs_all else None, float(fr @ fr), sse_s, n_f, n_s, per_pose, n_c)
+
+
+def assess(measured, effects=(), parameters: Parameters | None = None, elements: int = 2,
+           mass: str = "consistent") -> Metrics:
+    """How far a model is from measured data: modes paired, frequency errors and MACs per pose.
+
+    Parameters
+    ----------
+    measured : MeasuredData
+    effects : sequence of effect records
+        The model's effects (none: the nominal robot).
+    parameters : Parameters, optional
+    elements : int
+        Elements per rod.
+    mass : {'consistent', 'paper'}
+
+    Returns
+    -------
+    Metrics
+        ``per_pose[pose]["freq_error_pct"]`` (model - measured, %), ``["mac"]`` and
+        ``["model_mode"]`` (the paired model mode, 1-based) per measured mode.
+    """
+    ev = Evaluator(measured, Spec(), parameters or Parameters(), elements, fixed_effects=tuple(effects), mass=mass)
+    pairing = ev.pair(np.zeros(0))
+    return metrics(ev, np.zeros(0), pairing)

@@ -1,0 +1,251 @@
+"""Identification of a spec's parameters and its leave-poses-out cross-validation.
+
+Bounded least squares (``scipy.optimize.least_squares``, trust region) on relative
+frequency errors and on the part of each measured shape outside the paired model
+(sub)space, with the Jacobian from eigenvalue and eigenvector derivatives; the
+noise levels estimated from the residuals; uncertainties from the Jacobian.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+import numpy as np
+from scipy.optimize import least_squares, lsq_linear
+
+from .candidates import Spec, strength_path
+from .evaluator import Evaluator, Metrics, Weights, metrics, pooled_metrics
+
+#: Relative step of the finite differences of dK, dM (in log-parameters).
+FD_STEP = 1e-6
+
+
+@dataclass
+class Fit:
+    """A fitted spec.
+
+    Attributes
+    ----------
+    spec : Spec
+    x : ndarray
+        Identified values (physical).
+    std : ndarray
+        Their standard deviations (physical; from the Jacobian, delta method for logs).
+    train : Metrics
+    sigma_f, sigma_s : float
+        Noise levels estimated from the residuals (relative frequency, shape component).
+    bic : float
+    at_bounds : list of str
+        Parameters that ended on a bound.
+    pairing : dict
+    cv : Metrics or None
+        Pooled metrics of the poses left out of the fit (:func:`cross_validate`).
+    cv_score : float or None
+        ``cv.log_likelihood_score()``.
+    """
+
+    spec: Spec
+    x: np.ndarray
+    std: np.ndarray
+    train: Metrics
+    sigma_f: float
+    sigma_s: float
+    bic: float
+    at_bounds: list
+    pairing: dict
+    cv: Metrics | None = None
+    cv_score: float | None = None
+
+    @property
+    def n_params(self) -> int:
+        return len(self.x)
+
+    @property
+    def weights(self) -> Weights:
+        return Weights(self.sigma_f, self.sigma_s)
+
+    def effects(self):
+        return self.spec.effects(self.x)
+
+    def values_without(self, k: int) -> np.ndarray:
+        """The fitted values of every candidate but the k-th."""
+        x, i = [], 0
+        for j, c in enumerate(self.spec.candidates):
+            n = len(c.params)
+            if j != k:
+                x.extend(self.x[i:i + n])
+            i += n
+        return np.array(x)
+
+
+def noise_weights(ev: Evaluator, x, pairing, names, n_params, weights: Weights) -> Weights:
+    """Noise levels from the residuals at ``x``, the parameters' share of degrees of freedom taken off."""
+    m = metrics(ev, x, pairing, names)
+    n = m.n_f + m.n_s
+    share_f = n_params * m.n_f / max(n, 1)
+    sigma_f = max(math.sqrt(m.sse_f / max(m.n_f - share_f, 1.0)), 1e-6)
+    sigma_s = weights.sigma_s
+    if m.n_s:
+        sigma_s = max(math.sqrt(m.sse_s / max(m.n_s - (n_params - share_f), 1.0)), 1e-6)
+    return replace(weights, sigma_f=sigma_f, sigma_s=sigma_s)
+
+
+def bic(m: Metrics, n_params: int) -> float:
+    """Bayesian information criterion of a fit with ``n_params`` parameters."""
+    return m.log_likelihood_score() + n_params * math.log(m.n_f + m.n_s)
+
+
+def start_values(ev: Evaluator, names, weights: Weights, n_new: int | None = None, n_grid: int = 7) -> np.ndarray:
+    """Start values: the previous effects as they were, the new candidate scanned from weak to strong.
+
+    The new parameters (the last ``n_new``, default: the last candidate's) follow
+    :func:`~srrr_pin.calibration.candidates.strength_path`; the grid point of least cost is the start.
+    """
+    x = ev.x_ref.copy()
+    ps = ev.spec.params
+    if not ps:
+        return x
+    if n_new is None:
+        n_new = len(ev.spec.candidates[-1].params)
+    if n_new == 0:
+        return x
+    new = list(range(len(ps) - n_new, len(ps)))
+    z_base = ev.spec.to_z(x)
+    best, best_cost = x, np.inf
+    for z_path in strength_path([ps[i] for i in new], n_grid):
+        z = z_base.copy()
+        z[new] = z_path
+        trial = ev.spec.to_x(z)
+        pairing = ev.pair(trial, names)
+        cost = float(np.sum(ev.residual(ev.spec.to_z(trial), weights, pairing, names) ** 2))
+        if cost < best_cost:
+            best, best_cost = trial, cost
+    return best
+
+
+#: Start weights of a fit: 1 % frequency noise, 3 % shape noise, shapes used.
+START_WEIGHTS = Weights()
+
+
+def fit_spec(ev: Evaluator, weights: Weights = START_WEIGHTS, names=None, x0=None, max_outer: int = 6,
+             max_nfev: int | None = None, estimate_noise: bool = True, n_new: int | None = None) -> Fit:
+    """Identify the parameters of ``ev.spec`` on poses ``names`` (default: all).
+
+    ``x0`` given: start there.  Otherwise start from ``ev.x_ref`` with the last
+    ``n_new`` parameters (default: the last candidate's) scanned from weak to strong.
+
+    With shapes, by continuation: first on the frequencies alone (smooth in the
+    parameters), then on frequencies and shapes from there; shape residuals have
+    barriers where modes veer and mix, which would stop a fit started far away.
+    """
+    if weights.use_shapes and ev.measured.has_shapes and ev.spec.params:
+        first = _fit_stage(ev, replace(weights, use_shapes=False), names, x0, max_outer, max_nfev, estimate_noise,
+                           n_new)
+        return _fit_stage(ev, replace(first.weights, use_shapes=True), names, first.x, max_outer, max_nfev,
+                          estimate_noise, n_new)
+    return _fit_stage(ev, weights, names, x0, max_outer, max_nfev, estimate_noise, n_new)
+
+
+def _fit_stage(ev: Evaluator, weights: Weights, names, x0, max_outer, max_nfev, estimate_noise, n_new) -> Fit:
+    names = list(names or ev.poses)
+    spec = ev.spec
+    if max_nfev is None:
+        max_nfev = 15 + 10 * len(spec.params)
+    x = start_values(ev, names, weights, n_new) if x0 is None else np.asarray(x0, dtype=float)
+    lo, hi = spec.bounds_z()
+    z = np.clip(spec.to_z(x), lo + 1e-9, hi - 1e-9) if spec.params else np.zeros(0)
+    pairing = ev.pair(spec.to_x(z), names)
+    # natural scales: one unit of log for log-parameters, 5 cm for offsets (a column-norm
+    # scaling would blow up the steps of a parameter whose effect has vanished)
+    scale = np.array([1.0 if p.log else 0.05 for p in spec.params])
+    if estimate_noise:
+        weights = noise_weights(ev, spec.to_x(z), pairing, names, len(z), weights)
+    for _ in range(max_outer if spec.params else 0):
+        # modes are re-paired at every evaluation: they follow their shapes when they cross
+        res = least_squares(lambda zz, w=weights: ev.residual(zz, w, None, names), z,
+                            jac=lambda zz, w=weights: ev.jacobian(zz, w, None, names, FD_STEP),
+                            bounds=(lo, hi), method="trf", x_scale=scale, max_nfev=max_nfev,
+                            xtol=1e-6, ftol=1e-6, gtol=1e-8)
+        z_new = res.x
+        new_pairing = ev.pair(spec.to_x(z_new), names)
+        step = float(np.max(np.abs(z_new - z))) if z.size else 0.0
+        z = z_new
+        changed = new_pairing != pairing
+        pairing = new_pairing
+        if estimate_noise:
+            old = weights
+            weights = noise_weights(ev, spec.to_x(z), pairing, names, len(z), weights)
+            changed = (changed or abs(weights.sigma_f / old.sigma_f - 1) > 0.2
+                       or abs(weights.sigma_s / old.sigma_s - 1) > 0.2)
+        if not changed and step < 1e-3:
+            break
+    x = spec.to_x(z)
+    train = metrics(ev, x, pairing, names)
+    std = np.full(len(z), np.nan)
+    if len(z):
+        J = ev.jacobian(z, weights, pairing, names, FD_STEP)
+        cov = np.linalg.pinv(J.T @ J)
+        std_z = np.sqrt(np.clip(np.diag(cov), 0, None))
+        std = np.array([xi * s if p.log else s for p, xi, s in zip(spec.params, x, std_z)])
+    at_bounds = [f"{p.key}{'' if p.index is None else p.index}" for p, zi, a, b in zip(spec.params, z, lo, hi)
+                 if min(zi - a, b - zi) < 1e-3 * max(1.0, b - a)]
+    return Fit(spec, x, std, train, weights.sigma_f, weights.sigma_s, bic(train, len(z)), at_bounds, pairing)
+
+
+def cv_folds(names, n_folds: int = 4) -> list:
+    """Leave-poses-out folds: poses sorted by name dealt round-robin into ``n_folds`` groups."""
+    names = sorted(names)
+    k = min(n_folds, len(names))
+    return [names[i::k] for i in range(k)]
+
+
+def bounded_gauss_newton_step(J, r, lower, upper) -> np.ndarray:
+    """The step s minimising ||J s + r|| within ``lower <= s <= upper``, damped where J is blind.
+
+    A parameter the residuals hardly see (an inertia at its lower bound, say) has
+    a near-null column in J; an undamped step would send it to a bound, far from
+    where the full fit put it.  A ridge of 1e-8 of the mean curvature keeps such
+    directions where they are and changes nothing the data determine.
+    """
+    n = J.shape[1]
+    ridge = np.sqrt(1e-8 * max(np.mean(np.sum(J**2, axis=0)), 1e-300))
+    A = np.vstack([J, ridge * np.eye(n)])
+    b = np.concatenate([-r, np.zeros(n)])
+    return lsq_linear(A, b, bounds=(np.minimum(lower, 0.0), np.maximum(upper, 0.0)), method="bvls").x
+
+
+def cross_validate(ev: Evaluator, full: Fit, folds, refit: str = "gauss-newton") -> Metrics:
+    """Fit on all poses but a fold, predict the fold; pooled metrics over every left-out pose.
+
+    ``refit='gauss-newton'`` (default) refits each fold by one bounded Gauss-Newton
+    step from the all-pose solution, with the residuals and Jacobian of the
+    training poses there (the usual approximate leave-out, exact for a model linear
+    in its parameters; see :func:`bounded_gauss_newton_step`); ``refit='full'`` runs
+    the whole least-squares fit per fold.
+    """
+    per_pose, sse_s, n_f, n_s, n_c = {}, 0.0, 0, 0, 0
+    weights = full.weights
+    spec = full.spec
+    if spec.params and refit == "gauss-newton":
+        z_full = spec.to_z(full.x)
+        lo, hi = spec.bounds_z()
+        r_pose = {n: ev.residual(z_full, weights, full.pairing, [n]) for n in ev.poses}
+        J_pose = {n: ev.jacobian(z_full, weights, full.pairing, [n], FD_STEP) for n in ev.poses}
+    for held in folds:
+        train = [n for n in ev.poses if n not in held]
+        if spec.params and train and refit == "gauss-newton":
+            J = np.vstack([J_pose[n] for n in train])
+            r = np.concatenate([r_pose[n] for n in train])
+            x = spec.to_x(z_full + bounded_gauss_newton_step(J, r, lo - z_full, hi - z_full))
+        elif spec.params and train:
+            x = fit_spec(ev, weights, train, x0=full.x, max_outer=1, max_nfev=8, estimate_noise=False).x
+        else:
+            x = full.x
+        m = metrics(ev, x, ev.pair(x, held), held)
+        per_pose.update(m.per_pose)
+        sse_s += m.sse_s
+        n_f += m.n_f
+        n_s += m.n_s
+        n_c += m.n_c
+    return pooled_metrics(per_pose, sse_s, n_f, n_s, n_c)

@@ -1,0 +1,303 @@
+"""Outputs of a calibration: model.json, summary.json, report.md and a self-contained report.html.
+
+Plots (matplotlib): frequency error per pose and mode before/after, MAC matrices
+before/after, the candidates ranked by their cross-validated score, the
+identified parameters with their uncertainty.
+"""
+
+from __future__ import annotations
+
+import base64
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+from ..core.model import build_model
+from ..io.model_file import save_model
+from .evaluator import Evaluator
+from .selection import CalibrationResult, selected_effects_json
+
+
+def _jsonable(x):
+    if isinstance(x, dict):
+        return {k: _jsonable(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_jsonable(v) for v in x]
+    if isinstance(x, (np.floating, float)):
+        return None if not math.isfinite(float(x)) else float(x)
+    if isinstance(x, np.integer):
+        return int(x)
+    return x
+
+
+def candidates_table(result: CalibrationResult) -> list:
+    """Every candidate fitted (and every one only screened), best cross-validated score first."""
+    rows = [{"name": "none", "families": [], "step": 0, "n_params": 0,
+             "cv_freq_rms_pct": result.nominal.cv.freq_rms_pct, "cv_mac_mean": result.nominal.cv.mac_mean,
+             "cv_score": result.nominal.cv_score, "bic": result.nominal.bic,
+             "train_freq_rms_pct": result.nominal.train.freq_rms_pct, "screen": None, "fitted": True}]
+    fitted = set()
+    for step, f in result.fits:
+        new = f.spec.candidates[-1]
+        fitted.add((step, new.name))
+        rows.append({"name": f.spec.name, "family": new.family, "scope": new.scope,
+                     "families": f.spec.families, "step": step, "n_params": f.n_params,
+                     "cv_freq_rms_pct": f.cv.freq_rms_pct, "cv_mac_mean": f.cv.mac_mean, "cv_score": f.cv_score,
+                     "bic": f.bic, "train_freq_rms_pct": f.train.freq_rms_pct,
+                     "screen": result.screening[step - 1].get(new.name) if isinstance(step, int) else None,
+                     "at_bounds": f.at_bounds, "fitted": True})
+    for step, scores in enumerate(result.screening, start=1):
+        for cand in result.library:
+            if (step, cand.name) in fitted:
+                continue
+            s = scores.get(cand.name)
+            rows.append({"name": cand.name, "family": cand.family, "scope": cand.scope, "step": step,
+                         "n_params": len(cand.params), "screen": s, "fitted": False})
+    fitted_rows = sorted((r for r in rows if r["fitted"]), key=lambda r: r["cv_score"])
+    others = sorted((r for r in rows if not r["fitted"]),
+                    key=lambda r: -(r["screen"] if r["screen"] is not None and math.isfinite(r["screen"]) else -1))
+    return fitted_rows + others
+
+
+def summary_dict(result: CalibrationResult) -> dict:
+    """The content of summary.json."""
+    sel, nom = result.selected, result.nominal
+    return _jsonable({
+        "families": sel.spec.families,
+        "selected": selected_effects_json(sel),
+        "before": nom.train.summary(),
+        "after": sel.train.summary(),
+        "cross_validation": {
+            "before": nom.cv.summary(), "after": sel.cv.summary(),
+            "method": "leave-poses-out", "folds": result.folds,
+        },
+        "explained": result.explained,
+        "message": result.message,
+        "noise": result.noise,
+        "candidates": candidates_table(result),
+        "bic": {"before": nom.bic, "after": sel.bic},
+        "elements_per_rod": result.elements,
+        "n_poses": len(result.measured.poses),
+        "n_frequencies": result.measured.n_frequencies,
+        "shapes": result.measured.has_shapes,
+        "per_pose": {"before": nom.train.per_pose, "after": sel.train.per_pose},
+        "seconds": result.seconds,
+    })
+
+
+def mac_matrices(result: CalibrationResult, fit) -> dict:
+    """pose -> MAC matrix (measured modes x model modes) of ``fit``'s model."""
+    ev = Evaluator(result.measured, fit.spec, result.parameters, result.elements, x_ref=fit.x)
+    states = ev.modal(fit.x)
+    out = {}
+    for name, w in ev.poses.items():
+        if w.shapes is None:
+            continue
+        A = states[name].A[:, :w.n_model]
+        M = np.full((len(w.freq), w.n_model), np.nan)
+        for j in range(len(w.freq)):
+            mask = ~np.isnan(w.shapes[j])
+            if mask.any():
+                a = A[mask]
+                M[j] = (a.T @ w.shapes[j, mask]) ** 2 / np.einsum("ij,ij->j", a, a)
+        out[name] = M
+    return out
+
+
+def _figures(result: CalibrationResult, folder: Path) -> list:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    files = []
+    nom, sel = result.nominal, result.selected
+    # 1. frequency error per pose and mode
+    fig, ax = plt.subplots(figsize=(10, 4))
+    labels, before, after = [], [], []
+    for pose in result.measured.poses:
+        pm = result.measured.modes[pose.name]
+        for j, lab in enumerate(pm.labels):
+            labels.append(f"{pose.name}:{lab}")
+            before.append(nom.train.per_pose[pose.name]["freq_error_pct"][j])
+            after.append(sel.train.per_pose[pose.name]["freq_error_pct"][j])
+    x = np.arange(len(labels))
+    ax.bar(x - 0.2, before, 0.4, label=f"before (RMS {nom.train.freq_rms_pct:.2f} %)", color="#c44")
+    ax.bar(x + 0.2, after, 0.4, label=f"after (RMS {sel.train.freq_rms_pct:.2f} %)", color="#48c")
+    ax.axhline(0, color="k", lw=0.5)
+    ax.set_xticks(x[:: max(1, len(x) // 40)])
+    ax.set_xticklabels(labels[:: max(1, len(x) // 40)], rotation=90, fontsize=6)
+    ax.set_ylabel("model - measured (%)")
+    ax.set_title("Frequency error per pose and measured mode")
+    ax.legend()
+    fig.tight_layout()
+    files.append(("freq_error.png", "Frequency error per pose and mode, before and after", fig))
+    # 2. MAC matrices
+    if result.measured.has_shapes:
+        for tag, fit in (("before", nom), ("after", sel)):
+            macs = mac_matrices(result, fit)
+            names = list(macs)
+            cols = min(4, len(names))
+            rows = int(math.ceil(len(names) / cols))
+            fig, axes = plt.subplots(rows, cols, figsize=(3 * cols, 2.6 * rows), squeeze=False)
+            for ax, name in zip(axes.flat, names):
+                im = ax.imshow(macs[name], vmin=0, vmax=1, cmap="viridis", aspect="auto")
+                ax.set_title(name, fontsize=8)
+                ax.set_xlabel("model mode", fontsize=7)
+                ax.set_ylabel("measured", fontsize=7)
+                ax.tick_params(labelsize=6)
+            for ax in list(axes.flat)[len(names):]:
+                ax.axis("off")
+            fig.colorbar(im, ax=axes, shrink=0.6, label="MAC")
+            fig.suptitle(f"MAC, measured vs model modes ({tag}: mean of paired "
+                         f"{(fit.train.mac_mean or float('nan')):.4f})")
+            files.append((f"mac_{tag}.png", f"MAC matrices {tag}", fig))
+    # 3. candidates ranked
+    table = [r for r in candidates_table(result) if r["fitted"]]
+    fig, ax = plt.subplots(figsize=(8, 0.3 * len(table) + 1.5))
+    scores = [r["cv_score"] for r in table]
+    ax.barh(range(len(table)), np.array(scores) - max(scores), color=["#48c" if r["name"] == sel.spec.name else "#999"
+                                                                      for r in table])
+    ax.set_yticks(range(len(table)))
+    ax.set_yticklabels([f"{r['name']} ({r['n_params']} p, CV {r['cv_freq_rms_pct']:.2f} %)" for r in table],
+                       fontsize=7)
+    ax.invert_yaxis()
+    ax.set_xlabel("cross-validated score relative to the worst (lower is better)")
+    ax.set_title("Candidates ranked")
+    fig.tight_layout()
+    files.append(("candidates.png", "Candidates ranked by their cross-validated score", fig))
+    # 4. parameters with uncertainty
+    sel_json = selected_effects_json(sel)
+    if sel_json:
+        items = []
+        for eff in sel_json:
+            for key, std in eff["std"].items():
+                vals = eff[key] if isinstance(eff[key], list) else [eff[key]]
+                stds = std if isinstance(std, list) else [std]
+                for k, (v, s) in enumerate(zip(vals, stds)):
+                    label = f"{eff['family']} {eff.get('joint', eff.get('rod', ''))} {key}{'' if len(vals) == 1 else k}"
+                    items.append((label, v, s))
+        fig, ax = plt.subplots(figsize=(7, 0.5 * len(items) + 1.2))
+        rel = [100 * s / abs(v) if v else float("nan") for _, v, s in items]
+        ax.barh(range(len(items)), rel, color="#48c")
+        ax.set_yticks(range(len(items)))
+        ax.set_yticklabels([f"{lab} = {v:.4g} +- {s:.2g}" for lab, v, s in items], fontsize=8)
+        ax.set_xlabel("1-sigma uncertainty (% of the value)")
+        ax.set_title("Identified parameters")
+        fig.tight_layout()
+        files.append(("parameters.png", "Identified parameters with their uncertainty", fig))
+    out = []
+    for fname, caption, fig in files:
+        fig.savefig(folder / fname, dpi=110)
+        plt.close(fig)
+        out.append((fname, caption))
+    return out
+
+
+def _markdown(result: CalibrationResult, summary: dict, figures) -> str:
+    s = summary
+    lines = ["# Calibration report", "", f"**{s['message']}**", ""]
+    lines.append(f"Data: {s['n_poses']} poses, {s['n_frequencies']} measured frequencies, "
+                 f"{'with' if s['shapes'] else 'without'} shapes.  Model: t = {s['elements_per_rod']} elements "
+                 f"per rod.  Cross-validation: leave-poses-out, {len(s['cross_validation']['folds'])} folds.  "
+                 f"{s['seconds']:.1f} s.")
+    lines += ["", "## Selected", ""]
+    if not s["selected"]:
+        lines.append("No effect: the nominal model is kept.")
+    def fmt(v):
+        if isinstance(v, float):
+            return f"{v:.4g}"
+        if isinstance(v, list):
+            return "[" + ", ".join(fmt(x) for x in v) + "]"
+        return str(v)
+
+    for eff in s["selected"]:
+        body = ", ".join(f"{k} = {fmt(v)}" for k, v in eff.items() if k not in ("family", "std"))
+        std = ", ".join(f"{k} +- {fmt(v)}" for k, v in eff["std"].items())
+        lines.append(f"- `{eff['family']}`: {body} (std: {std})")
+    lines += ["", "## Error before and after", "",
+              "| | frequency RMS (%) | frequency max (%) | mean MAC |", "| --- | --- | --- | --- |"]
+
+    def row(label, m):
+        mac = "-" if m["mac_mean"] is None else f"{m['mac_mean']:.4f}"
+        return f"| {label} | {m['freq_rms_pct']:.3f} | {m['freq_max_pct']:.3f} | {mac} |"
+
+    lines += [row("before (training poses)", s["before"]), row("after (training poses)", s["after"]),
+              row("before (left-out poses)", s["cross_validation"]["before"]),
+              row("after (left-out poses)", s["cross_validation"]["after"])]
+    n = s["noise"]
+    lines += ["", "Noise estimated from the residuals: frequency "
+              f"{n['freq_pct']:.3g} %" + (f", shape component {n['shape']:.3g}" if n["shape"] else "")
+              + (f"; from measured repeated pairs: {n['repeated_pairs_freq_pct']:.3g} %"
+                 if n["repeated_pairs_freq_pct"] is not None else "")
+              + (f"; given: {n['given_freq_pct']:.3g} %" if n["given_freq_pct"] is not None else "") + "."]
+    lines += ["", "## Candidates", "",
+              "| candidate | step | parameters | CV freq RMS (%) | CV mean MAC | CV score | BIC | screen |",
+              "| --- | --- | --- | --- | --- | --- | --- | --- |"]
+    for r in s["candidates"]:
+        if not r["fitted"]:
+            continue
+        mac = "-" if r["cv_mac_mean"] is None else f"{r['cv_mac_mean']:.4f}"
+        scr = "-" if r["screen"] is None else f"{r['screen']:.3f}"
+        lines.append(f"| {r['name']} | {r['step']} | {r['n_params']} | {r['cv_freq_rms_pct']:.3f} | {mac} | "
+                     f"{r['cv_score']:.1f} | {r['bic']:.1f} | {scr} |")
+    lines += ["", "CV score: N_f ln(SSE_f / N_f) + N_s ln(SSE_s / N_s) over the left-out poses (lower is better); "
+              "screen: fraction of the frequency residual the candidate's linearised effect explains.", ""]
+    for fname, caption in figures:
+        lines += [f"![{caption}]({fname})", ""]
+    return "\n".join(lines)
+
+
+def _html(markdown_text: str, folder: Path, figures) -> str:
+    import html
+
+    body = []
+    for line in markdown_text.splitlines():
+        if line.startswith("!["):
+            fname = line[line.index("(") + 1:-1]
+            data = base64.b64encode((folder / fname).read_bytes()).decode()
+            body.append(f'<p><img alt="{html.escape(fname)}" src="data:image/png;base64,{data}" '
+                        'style="max-width:100%"></p>')
+        elif line.startswith("# "):
+            body.append(f"<h1>{html.escape(line[2:])}</h1>")
+        elif line.startswith("## "):
+            body.append(f"<h2>{html.escape(line[3:])}</h2>")
+        elif line.startswith("| ---"):
+            continue
+        elif line.startswith("|"):
+            cells = [html.escape(c.strip()) for c in line.strip("|").split("|")]
+            body.append("<tr>" + "".join(f"<td>{c}</td>" for c in cells) + "</tr>")
+        elif line.startswith("- "):
+            body.append(f"<li>{html.escape(line[2:])}</li>")
+        elif line.strip():
+            body.append(f"<p>{html.escape(line).replace('**', '')}</p>")
+    out, in_table = [], False
+    for b in body:
+        if b.startswith("<tr>") and not in_table:
+            out.append('<table border="1" cellpadding="3" style="border-collapse:collapse">')
+            in_table = True
+        if not b.startswith("<tr>") and in_table:
+            out.append("</table>")
+            in_table = False
+        out.append(b)
+    if in_table:
+        out.append("</table>")
+    return ("<!DOCTYPE html><html><head><meta charset='utf-8'><title>Calibration report</title></head>"
+            "<body style='font-family:sans-serif;max-width:1100px;margin:auto'>" + "\n".join(out) + "</body></html>")
+
+
+def write_outputs(result: CalibrationResult, folder) -> dict:
+    """Write model.json, summary.json, report.md, report.html (and the PNGs) into ``folder``."""
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    model = build_model(result.parameters, result.selected.effects(), result.elements)
+    save_model(model, folder / "model.json")
+    summary = summary_dict(result)
+    (folder / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    figures = _figures(result, folder)
+    md = _markdown(result, summary, figures)
+    (folder / "report.md").write_text(md + "\n")
+    (folder / "report.html").write_text(_html(md, folder, figures))
+    return summary

@@ -1,0 +1,98 @@
+"""Screening: every candidate's strength scanned on one cheap superset model.
+
+A t = :data:`SCREEN_ELEMENTS` model holds the current effects and every candidate
+site at a vanishing strength (:func:`~srrr_pin.calibration.candidates.weak_effects`),
+so all candidates share one set of coordinates; each candidate's strength is then
+scanned from weak to strong, K and M updated by
+:func:`~srrr_pin.core.assembly.assemble_difference`, the modes re-paired at every
+point and scored by the weighted residual (:func:`~srrr_pin.calibration.evaluator.pose_residual`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from threadpoolctl import threadpool_limits
+
+from ..core.assembly import assemble_difference
+from ..core.modal import frequencies_hz, solve_eigen
+from ..core.model import build_model
+from ..correlation.pairing import pair_modes
+from .candidates import conflicts, scan_values, weak_effects, without_covered
+from .evaluator import Evaluator, pose_residual
+
+#: Elements per rod of the screening model (t = 1 is within 0.3 % of t = 10: enough to rank).
+SCREEN_ELEMENTS = 1
+#: Strengths scanned per candidate, from where its effect vanishes towards its far bound.
+SCREEN_STEPS = 7
+
+
+def screen(measured, current, library, parameters, runner=None):
+    """Screen every candidate at the current fit by a nonlinear scan of its strength.
+
+    Parameters
+    ----------
+    measured : MeasuredData
+    current : Fit
+        The model so far; its noise levels weight the residuals.
+    library : list of Candidate
+    parameters : Parameters
+    runner : Runner, optional
+        Splits the library over worker processes.
+
+    Returns
+    -------
+    scores : dict
+        candidate name -> fraction of the current weighted sum of squares the
+        candidate removes at its best scanned strength (``nan`` where it clashes).
+    starts : dict
+        candidate name -> parameter values at that strength (start of its fit).
+    """
+    families = sorted({c.family for c in library})
+    if runner is not None and runner.workers > 1:
+        chunks = [library[i::runner.workers] for i in range(runner.workers)]
+        scores, starts = {}, {}
+        for s, st in runner.call(screen_chunk, [(measured, current, chunk, parameters, families) for chunk in chunks]):
+            scores.update(s)
+            starts.update(st)
+        return scores, starts
+    return screen_chunk(measured, current, library, parameters, families)
+
+
+def screen_chunk(measured, current, library, parameters, families):
+    """Scan the candidates of ``library`` on the superset model of all ``families`` (the same for every chunk)."""
+    with threadpool_limits(1):
+        base = current.effects()
+        weak = weak_effects(base, families)
+        ev = Evaluator(measured, current.spec, parameters, SCREEN_ELEMENTS, x_ref=current.x, fixed_effects=weak)
+        sigma_f, sigma_s = current.sigma_f, current.sigma_s
+
+        def cost(effects) -> float:
+            model = build_model(parameters, effects, SCREEN_ELEMENTS)
+            total = 0.0
+            for w in ev.poses.values():
+                dK, dM = assemble_difference(ev.model_ref, model, w.data, dense=True)
+                lam, Phi = solve_eigen(w.K0 + dK, w.M0 + dM, w.n_model, "dense")
+                f = frequencies_hz(lam)
+                A = w.S @ Phi if w.shapes is not None else None
+                fr, shape_res, _ = pose_residual(w.freq, w.shapes, f, A, pair_modes(w.freq, f, w.shapes, A))
+                total += float(np.sum(fr**2)) / sigma_f**2
+                for r in shape_res:
+                    if r is not None:
+                        total += float(r @ r) / sigma_s**2
+            return total
+
+        reference = cost(base + weak)
+        scores, starts = {}, {}
+        for cand in library:
+            if conflicts(current.spec, cand):
+                scores[cand.name] = float("nan")
+                continue
+            others = without_covered(weak, cand.template)
+            best, best_values = np.inf, None
+            for values in scan_values(cand, SCREEN_STEPS):
+                c = cost(base + others + (cand.effect(values),))
+                if c < best:
+                    best, best_values = c, values
+            scores[cand.name] = float(1.0 - best / reference) if reference > 0 else 0.0
+            starts[cand.name] = best_values
+        return scores, starts

@@ -1,0 +1,416 @@
+"""Selection: which effects, judged on poses left out of the fit.
+
+Forward steps with swaps and a backward pass.  Each step screens every candidate
+(:mod:`~srrr_pin.calibration.screening`), fits the best global and local candidate
+of each family, each family's global candidates as a block and the pairs of the
+best ones (:mod:`~srrr_pin.calibration.identification`), and judges them by
+leave-poses-out cross-validation and BIC.  A step is taken only when both improve
+clearly (:func:`significantly_better`).
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from threadpoolctl import threadpool_limits
+
+from ..core.model import build_model
+from ..core.parameters import Parameters
+from .candidates import Spec, candidate_library, conflicts, family_blocks
+from .evaluator import Evaluator
+from .identification import Fit, cross_validate, cv_folds, fit_spec
+from .screening import screen
+
+#: Forward-selection acceptance: improvement of the cross-validated score and of BIC.
+ACCEPT_CV = 10.0
+ACCEPT_BIC = 10.0
+#: After the first step, candidates are fitted only if the screen predicts they explain
+#: at least this fraction of the remaining frequency residual.
+SCREEN_MIN = 0.05
+#: Pairs of effects are fitted among the PAIR_SOURCES best fitted single candidates of a step.
+PAIR_SOURCES = 4
+#: From the second step on, the SWAP_SOURCES best new candidates are also tried in place of
+#: each selected effect.
+SWAP_SOURCES = 2
+#: Largest number of effect records combined (a family block counts each of its records).
+MAX_EFFECTS = 6
+#: Elements per rod of the calibration model: t = 2 is within 0.06 % of t = 10 in f1-f6
+#: (below the usual 0.3 % measurement noise) at a third of the cost of t = 3.
+CALIBRATION_ELEMENTS = 2
+
+
+@dataclass(frozen=True)
+class Problem:
+    """What every fit of one calibration shares: the data, the nominal robot, the model size, the folds."""
+
+    measured: object
+    parameters: Parameters
+    elements: int
+    folds: list
+
+
+@dataclass(frozen=True)
+class FitJob:
+    """One spec to fit, from given start values (physical; ``x_ref`` of the evaluator)."""
+
+    spec: Spec
+    start: np.ndarray | None = None
+
+
+def evaluate(problem: Problem, job: FitJob) -> Fit:
+    """Fit ``job.spec`` on every pose from ``job.start`` and cross-validate it."""
+    with threadpool_limits(1):
+        ev = Evaluator(problem.measured, job.spec, problem.parameters, problem.elements, x_ref=job.start)
+        fit = fit_spec(ev, n_new=0)
+        fit.cv = cross_validate(ev, fit, problem.folds)
+        fit.cv_score = fit.cv.log_likelihood_score()
+    return fit
+
+
+class Runner:
+    """Runs fits serially or on a pool of worker processes."""
+
+    def __init__(self, workers: int):
+        self.workers = max(1, int(workers))
+        self.pool = None
+        if self.workers > 1:
+            import multiprocessing as mp
+            from concurrent.futures import ProcessPoolExecutor
+
+            self.pool = ProcessPoolExecutor(self.workers, mp_context=mp.get_context("fork"))
+
+    def call(self, function, arguments: list, done=None) -> list:
+        """``function(*args)`` for every tuple of ``arguments``, on the pool when there is one."""
+        if self.pool is None:
+            out = []
+            for args in arguments:
+                out.append(function(*args))
+                if done:
+                    done()
+            return out
+        futures = [self.pool.submit(function, *args) for args in arguments]
+        out = []
+        for f in futures:
+            out.append(f.result())
+            if done:
+                done()
+        return out
+
+    def fits(self, problem: Problem, jobs, done=None) -> list:
+        return self.call(evaluate, [(problem, job) for job in jobs], done)
+
+    def close(self):
+        if self.pool is not None:
+            self.pool.shutdown()
+
+
+def significantly_better(richer: Fit, simpler: Fit) -> bool:
+    """``richer`` beats ``simpler`` clearly: the cross-validated score and BIC both improve by their margins."""
+    return richer.cv_score < simpler.cv_score - ACCEPT_CV and richer.bic < simpler.bic - ACCEPT_BIC
+
+
+def not_worse(simpler: Fit, richer: Fit) -> bool:
+    """``simpler`` does as well as ``richer``: its cross-validated score within the margin."""
+    return simpler.cv_score < richer.cv_score + ACCEPT_CV
+
+
+def choose(scores: dict, library, overall: int = 3) -> list:
+    """The best-screened global and local candidate of each family, plus the best ``overall`` ones.
+
+    Both granularities of every family are fitted because the linearised screen
+    ranks global against local variants poorly when the effect is strong.
+    """
+    ranked = sorted((c for c in library if not math.isnan(scores.get(c.name, float("nan")))),
+                    key=lambda c: -scores[c.name])
+    chosen = []
+    for family in dict.fromkeys(c.family for c in ranked):
+        for scope in ("global", "local"):
+            chosen.extend([c for c in ranked if c.family == family and c.scope == scope][:1])
+    for c in ranked[:overall]:
+        if c not in chosen:
+            chosen.append(c)
+    return chosen
+
+
+def pair_jobs(step_fits, current: Fit, max_effects: int) -> list:
+    """Two additions at once: every compatible pair of the best fitted ones, from their values."""
+    jobs = []
+    n_cur = len(current.spec.candidates)
+    top = sorted(step_fits, key=lambda f: f.cv_score)[:PAIR_SOURCES]
+    for i, fa in enumerate(top):
+        for fb in top[i + 1:]:
+            spec, new_b = fa.spec, fb.spec.candidates[n_cur:]
+            if len(spec.candidates) + len(new_b) > max_effects:
+                continue
+            for c in new_b:
+                if conflicts(spec, c):
+                    break
+                spec = spec.plus(c)
+            else:
+                jobs.append(FitJob(spec, np.concatenate([fa.x, fb.x[len(current.x):]])))
+    return jobs
+
+
+def swap_jobs(chosen, scores, starts, current: Fit) -> list:
+    """The best new candidates in place of each effect already selected (undoes an early mistake)."""
+    jobs = []
+    for c in sorted(chosen, key=lambda c: -scores[c.name])[:SWAP_SOURCES]:
+        for k in range(len(current.spec.candidates)):
+            keep = current.spec.without(k)
+            if not conflicts(keep, c):
+                jobs.append(FitJob(keep.plus(c), np.concatenate([current.values_without(k), starts[c.name]])))
+    return jobs
+
+
+def simplest_as_good(fits) -> Fit:
+    """The best-scored fit, or the best of the smaller combinations that do as well (:func:`not_worse`)."""
+    best = min(fits, key=lambda f: f.cv_score)
+    smaller = [f for f in fits if len(f.spec.candidates) < len(best.spec.candidates) and not_worse(f, best)]
+    return min(smaller, key=lambda f: f.cv_score) if smaller else best
+
+
+@dataclass
+class CalibrationResult:
+    """Outcome of :func:`calibrate`.
+
+    Attributes
+    ----------
+    nominal : Fit
+        The model with no effect (the "before").
+    selected : Fit
+        The chosen model (``nominal`` when no effect is needed).
+    fits : list of (int, Fit)
+        Every candidate fitted, with the step it was tried at.
+    screening : list of dict
+        Per step: candidate name -> predicted chi^2 reduction.
+    noise : dict
+        Noise estimates: ``freq_pct`` and ``shape`` from the selected fit's residuals,
+        ``repeated_pairs_freq_pct`` from measured repeated pairs, ``given_freq_pct``.
+    explained : bool or None
+        Whether the selected model leaves residuals at the noise level (None: no
+        independent noise level to judge against).
+    message : str
+    seconds : float
+    """
+
+    nominal: Fit
+    selected: Fit
+    fits: list
+    screening: list
+    noise: dict
+    explained: bool | None
+    message: str
+    seconds: float
+    parameters: Parameters
+    elements: int
+    library: list = field(default_factory=list)
+    measured: object = None
+    folds: list = field(default_factory=list)
+
+
+def repeated_pair_noise(measured, fit: Fit) -> float | None:
+    """Relative frequency noise from measured modes paired into one repeated model group.
+
+    At a symmetric pose two measured modes of a repeated pair differ only by noise:
+    their relative split d has E[d^2] = 2 sigma^2.  Needs at least two such pairs.
+    """
+    splits = []
+    for name, pr in fit.pairing.items():
+        freq = measured.modes[name].freq_hz
+        seen = {}
+        for j, g in enumerate(pr.groups):
+            if len(g) > 1:
+                seen.setdefault(g, []).append(freq[j])
+        for fs in seen.values():
+            if len(fs) == 2:
+                splits.append((fs[1] - fs[0]) / (0.5 * (fs[0] + fs[1])))
+    if len(splits) < 2:
+        return None
+    return float(np.sqrt(np.mean(np.square(splits)) / 2.0))
+
+
+def calibrate(measured, families=None, parameters: Parameters | None = None, elements: int = CALIBRATION_ELEMENTS,
+              max_effects: int = MAX_EFFECTS, n_folds: int = 4, freq_noise_pct: float | None = None,
+              progress: bool = True, workers: int = 1) -> CalibrationResult:
+    """Find the effect (or smallest combination) that explains the measured residual.
+
+    Parameters
+    ----------
+    measured : MeasuredData
+    families : sequence of str, optional
+        Restrict the candidate families (default: all of the spec).
+    parameters : Parameters, optional
+        The nominal robot (default: stated).
+    elements : int
+        Elements per rod of the calibration model (default :data:`CALIBRATION_ELEMENTS`).
+    max_effects : int
+        Largest number of candidate effects combined (a family block, e.g. springs at
+        A, B and C, counts as three).
+    n_folds : int
+        Leave-poses-out cross-validation folds.
+    freq_noise_pct : float, optional
+        Known frequency noise (%), to judge whether the residual is explained.
+    progress : bool
+        Show a progress bar on stderr.
+    workers : int
+        Worker processes for the candidate fits (1: in this process).
+    """
+    t0 = time.perf_counter()
+    parameters = parameters or Parameters()
+    library = candidate_library(families)
+    problem = Problem(measured, parameters, elements, cv_folds([p.name for p in measured.poses], n_folds))
+    with threadpool_limits(1):  # small dense problems: one BLAS thread is fastest
+        runner = Runner(workers)
+        bar = _progress_bar() if progress else None
+        try:
+            nominal, selected, fits, screening = _search(problem, library, max_effects, runner, bar)
+        finally:
+            runner.close()
+            if bar:
+                bar.close()
+    noise = {"freq_pct": 100 * selected.sigma_f, "shape": selected.sigma_s if measured.has_shapes else None,
+             "repeated_pairs_freq_pct": None, "given_freq_pct": freq_noise_pct}
+    rp = repeated_pair_noise(measured, selected)
+    if rp is not None:
+        noise["repeated_pairs_freq_pct"] = 100 * rp
+    reference = freq_noise_pct if freq_noise_pct is not None else noise["repeated_pairs_freq_pct"]
+    explained, message = verdict(nominal, selected, reference)
+    return CalibrationResult(nominal, selected, fits, screening, noise, explained, message,
+                             time.perf_counter() - t0, parameters, elements, library, measured, problem.folds)
+
+
+def _progress_bar():
+    from tqdm import tqdm
+
+    return tqdm(total=1, desc="calibrate", unit="fit", file=sys.stderr)
+
+
+def _search(problem: Problem, library, max_effects: int, runner: Runner, bar):
+    """Forward steps then the backward pass; returns (nominal, selected, fits, screening)."""
+    nominal = evaluate(problem, FitJob(Spec()))
+    if bar:
+        bar.update(1)
+    current, fits, screening = nominal, [], []
+    for step in range(1, max_effects + 1):
+        if len(current.spec.candidates) >= max_effects:
+            break
+        taken, step_fits, scores = _forward_step(problem, library, current, step, max_effects, runner, bar)
+        if scores is None:
+            break
+        screening.append(scores)
+        fits.extend((step, f) for f in step_fits)
+        if taken is None:
+            break
+        current = taken
+    current = _backward(problem, current, fits, runner)
+    return nominal, current, fits, screening
+
+
+def _forward_step(problem: Problem, library, current: Fit, step: int, max_effects: int, runner: Runner, bar):
+    """One forward step: (the fit taken or None, every fit tried, the screening scores or None)."""
+    n_cur = len(current.spec.candidates)
+    scores, starts = screen(problem.measured, current, library, problem.parameters, runner)
+    chosen = choose(scores, library)
+    if step > 1:  # the first step fits every family; later ones only what could matter
+        chosen = [c for c in chosen if scores[c.name] >= SCREEN_MIN]
+    if not chosen:
+        return None, [], scores
+    # whole families at once, from their start values (see family_blocks)
+    blocks = [b for b in family_blocks(library, current.spec) if n_cur + len(b) <= max_effects]
+    jobs = [FitJob(current.spec.plus(c), np.concatenate([current.x, starts[c.name]])) for c in chosen]
+    jobs += [FitJob(current.spec.plus(*b), np.concatenate([current.x, Spec(b).x0()])) for b in blocks]
+    done = _tick(bar, len(jobs), f"step {step}")
+    step_fits = runner.fits(problem, jobs, done)
+    more = pair_jobs(step_fits, current, max_effects)
+    if step > 1:
+        more += swap_jobs(chosen, scores, starts, current)
+    step_fits += runner.fits(problem, more, _tick(bar, len(more)))
+    best = simplest_as_good(step_fits)
+    return (best if significantly_better(best, current) else None), step_fits, scores
+
+
+def _backward(problem: Problem, current: Fit, fits: list, runner: Runner) -> Fit:
+    """Drop any selected effect the others explain as well without it (:func:`not_worse`)."""
+    while len(current.spec.candidates) > 1:
+        jobs = [FitJob(current.spec.without(k), current.values_without(k)) for k in range(len(current.spec.candidates))]
+        reduced = runner.fits(problem, jobs)
+        fits.extend(("backward", f) for f in reduced)
+        best = min(reduced, key=lambda f: f.cv_score)
+        if not not_worse(best, current):
+            break
+        current = best
+    return current
+
+
+def _tick(bar, n: int, label: str | None = None):
+    """Grow the progress bar by ``n`` fits; the callback that advances it."""
+    if bar is None:
+        return None
+    if n:
+        bar.total += n
+        if label:
+            bar.set_postfix_str(label)
+        bar.refresh()
+    return bar.update
+
+
+def verdict(nominal: Fit, selected: Fit, noise_pct):
+    """Is what remains at the noise level?  Judged on the cross-validated frequency RMS.
+
+    Returns
+    -------
+    explained : bool or None
+        None where no independent noise level is known.
+    message : str
+    """
+    cv = selected.cv.freq_rms_pct
+    if noise_pct is None:
+        if not selected.spec.candidates:
+            return None, (f"no effect needed: no candidate improves the cross-validated residual "
+                          f"(frequency RMS {cv:.3g} %); no independent noise level to judge it against")
+        return None, (f"selected {selected.spec.name}: cross-validated frequency RMS "
+                      f"{nominal.cv.freq_rms_pct:.3g} % -> {cv:.3g} %; no independent noise level to judge "
+                      "whether what remains is noise")
+    limit = 2.0 * noise_pct
+    if not selected.spec.candidates:
+        if cv <= limit:
+            return True, (f"no effect needed: the residual (frequency RMS {cv:.3g} %) is at the noise level "
+                          f"({noise_pct:.3g} %)")
+        return False, (f"no candidate explains the residual: frequency RMS {cv:.3g} % remains against a noise "
+                       f"level of {noise_pct:.3g} %")
+    if cv <= limit:
+        return True, (f"{selected.spec.name} explains the residual: cross-validated frequency RMS "
+                      f"{nominal.cv.freq_rms_pct:.3g} % -> {cv:.3g} % (noise {noise_pct:.3g} %)")
+    return False, (f"no candidate fully explains the residual: after {selected.spec.name} the cross-validated "
+                   f"frequency RMS is {cv:.3g} % against a noise level of {noise_pct:.3g} %")
+
+
+def selected_effects_json(fit: Fit) -> list:
+    """The selected effects as in the model file, each with ``std`` of its identified parameters."""
+    from ..core.effects import effect_to_dict
+
+    out, i = [], 0
+    for cand in fit.spec.candidates:
+        n = len(cand.params)
+        d = effect_to_dict(cand.effect(fit.x[i:i + n]))
+        std = {}
+        for p, s in zip(cand.params, fit.std[i:i + n]):
+            if p.index is None:
+                std[p.key] = float(s)
+            else:
+                std.setdefault(p.key, [0.0, 0.0, 0.0])[p.index] = float(s)
+        d["std"] = std
+        out.append(d)
+        i += n
+    return out
+
+
+def result_model(result: CalibrationResult):
+    """The calibrated model (a :class:`~srrr_pin.core.model.Model`)."""
+    return build_model(result.parameters, result.selected.effects(), result.elements)
+
+

@@ -1,0 +1,460 @@
+"""Effects the paper's model lacks (conventions.md, 'Effects the paper's model lacks').
+
+Each effect is a small frozen record with a precise physical meaning; the
+assembler adds it to the same global matrices as the nominal model:
+
+* ``joint_compliance``: a torsional spring k (N m/rad) about the axis of joint A, B
+  or C between the two bodies it connects.  It adds one independent coordinate,
+  the relative rotation phi of the distal body (rod AB for A, BC for B, CD for C)
+  about the joint axis; the other five relative motions stay rigid.
+* ``joint_mass``: a rigid mass m (kg) with isotropic rotary inertia I (kg m^2) at
+  joint B or C, carried by the joint's proximal node (the end of rod AB for B, of
+  rod BC for C); at A it rides on the platform.
+* ``foot_compliance``: translational springs k_n along the wall normal and k_t in
+  the wall plane between foot D and the wall; the foot's translation becomes three
+  coordinates, its rotations stay free.
+* ``payload``: a rigid point mass m fixed to the platform at ``offset`` (u, v, w).
+* ``rod_stiffness``: factor on EI (both planes) of a rod, optionally over a span
+  [s0, s1] of it (s from its first-named joint); ``EA_factor`` and ``GJ_factor``
+  scale the axial and torsional rigidity.  Span ends become element nodes.
+* ``material``: factors on E (G follows, nu fixed) and on the rods' density.  The
+  platform's mass matrix (Eq. 47) is given directly and is not scaled.
+
+``limb`` is ``"all"`` (the default) or 1..4.  Unknown families or keys, missing
+values, negative stiffness or mass are :class:`~srrr_pin.errors.ModelFileError`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+from ..errors import ModelFileError
+from .coordinates import rigid_map, selection
+from .parameters import JOINT_NAMES, LIMBS, ROD_NAMES
+
+
+def _limbs(limb) -> tuple:
+    return LIMBS if limb == "all" else (int(limb),)
+
+
+class _Checked:
+    """Checks and normalises the fields against the family's schema on construction."""
+
+    def __post_init__(self):
+        for key, (_, kind) in FAMILY[self.family].schema.items():
+            value = _check(kind, getattr(self, key), f"{self.family}.{key}")
+            object.__setattr__(self, key, value)
+
+
+@dataclass(frozen=True)
+class JointCompliance(_Checked):
+    joint: str
+    k: float
+    limb: object = "all"
+    family: str = field(default="joint_compliance", init=False)
+
+    def limbs(self):
+        return _limbs(self.limb)
+
+
+@dataclass(frozen=True)
+class JointMass(_Checked):
+    joint: str
+    m: float
+    I: float = 0.0  # noqa: E741 - the spec's name
+    limb: object = "all"
+    family: str = field(default="joint_mass", init=False)
+
+    def limbs(self):
+        return _limbs(self.limb)
+
+
+@dataclass(frozen=True)
+class FootCompliance(_Checked):
+    k_n: float
+    k_t: float
+    limb: object = "all"
+    family: str = field(default="foot_compliance", init=False)
+
+    def limbs(self):
+        return _limbs(self.limb)
+
+
+@dataclass(frozen=True)
+class Payload(_Checked):
+    m: float
+    offset: tuple = (0.0, 0.0, 0.0)
+    family: str = field(default="payload", init=False)
+
+
+@dataclass(frozen=True)
+class RodStiffness(_Checked):
+    rod: str
+    factor: float = 1.0
+    limb: object = "all"
+    span: tuple = (0.0, 1.0)
+    EA_factor: float = 1.0
+    GJ_factor: float = 1.0
+    family: str = field(default="rod_stiffness", init=False)
+
+    def limbs(self):
+        return _limbs(self.limb)
+
+    def rods(self):
+        return ROD_NAMES if self.rod == "all" else (self.rod,)
+
+
+@dataclass(frozen=True)
+class Material(_Checked):
+    E_factor: float = 1.0
+    density_factor: float = 1.0
+    family: str = field(default="material", init=False)
+
+
+@dataclass(frozen=True)
+class Strength:
+    """How calibration sees one parameter of a family.
+
+    Attributes
+    ----------
+    key : str
+        Field of the effect record (``'k'``, ``'m'``, ``'I'``, ``'k_n'``, ``'offset'`` ...).
+    start : float
+        Start value of a fit (physical units).
+    lower, upper : float
+        Physical bounds of the search.
+    log : bool
+        Identified in log-parameter (True) or linearly (payload offsets).
+    index : int or None
+        Component of a vector field (``offset``).
+    sign : {-1, 0, 1}
+        Direction in which the effect grows from nothing: a spring softens from its
+        stiff bound (-1), a mass grows from its light bound (+1), a factor moves
+        either way (0).
+    neutral : float
+        Value at which the effect vanishes (a spring at its stiff bound, a mass at
+        its light bound, a factor at 1, an offset at its start).
+    weak : float or None
+        The vanishing strength at which the screening's superset model holds every
+        candidate of the family (None: the family needs no superset record).
+    """
+
+    key: str
+    start: float
+    lower: float
+    upper: float
+    log: bool = True
+    index: int | None = None
+    sign: int = 0
+    neutral: float = 1.0
+    weak: float | None = None
+
+    # kept under calibration's names: a Strength is the parameter of a candidate
+    @property
+    def x0(self) -> float:
+        return self.start
+
+    def to_z(self, x):
+        """Internal (search) value of a physical value."""
+        return math.log(x) if self.log else float(x)
+
+    def to_x(self, z):
+        """Physical value of an internal value."""
+        return math.exp(z) if self.log else float(z)
+
+
+@dataclass(frozen=True)
+class Family:
+    """One effect family of the spec, in one place: what the model file, the model and calibration need.
+
+    Attributes
+    ----------
+    name : str
+        The spec's family name.
+    record : type
+        The frozen effect record.
+    schema : dict
+        key -> (required, kind) of the model-file object; kinds: nonneg, positive,
+        joint, limb, rod, vec3, span.
+    strengths : tuple of Strength
+        The parameters calibration identifies (bounds, start, neutral and weak values).
+    site : {'joint', 'limb', 'rod', 'robot'}
+        Where a candidate of the family sits: at a joint A, B or C of one or all limbs,
+        at one or all limbs (a foot), on one rod of one or all limbs, or once for the robot.
+    meaning : str
+        One line for the docs.
+    """
+
+    name: str
+    record: type
+    schema: dict
+    strengths: tuple
+    site: str
+    meaning: str
+
+    def template(self, **site) -> object:
+        """The effect record at ``site`` (joint, limb, rod) with every strength at its start value."""
+        kw, vec = dict(site), {}
+        for p in self.strengths:
+            if p.index is None:
+                kw[p.key] = p.start
+            else:
+                vec.setdefault(p.key, [0.0, 0.0, 0.0])[p.index] = p.start
+        kw.update({k: tuple(v) for k, v in vec.items()})
+        return self.record(**kw)
+
+    def weak_record(self, **site):
+        """The record at a vanishing strength (the screening's superset model), or None."""
+        if any(p.weak is None for p in self.strengths):
+            return None
+        kw, vec = dict(site), {}
+        for p in self.strengths:
+            if p.index is None:
+                kw[p.key] = p.weak
+            else:
+                vec.setdefault(p.key, [0.0, 0.0, 0.0])[p.index] = p.weak
+        kw.update({k: tuple(v) for k, v in vec.items()})
+        return self.record(**kw)
+
+
+K_JOINT = (1.0e5, 1.0e3, 1.0e9)  # N m/rad: start, lower, upper
+K_FOOT = (1.0e7, 1.0e4, 1.0e11)  # N/m
+MASS = (0.5, 1.0e-3, 30.0)  # kg
+INERTIA = (1.0e-3, 1.0e-7, 0.1)  # kg m^2
+FACTOR = (0.8, 0.05, 5.0)
+#: Vanishing strengths of the screening's superset model: a spring this stiff changes f1-f6 by ~1e-5.
+K_WEAK_JOINT, K_WEAK_FOOT, M_WEAK, I_WEAK = 1.0e10, 1.0e12, 1.0e-6, 1.0e-9
+
+#: The effect families of the spec (conventions.md), in one table.
+FAMILY_TABLE = (
+    Family("joint_compliance", JointCompliance,
+           {"joint": (True, "joint"), "limb": (False, "limb"), "k": (True, "nonneg")},
+           (Strength("k", *K_JOINT, sign=-1, neutral=K_JOINT[2], weak=K_WEAK_JOINT),),
+           "joint", "torsional spring k (N m/rad) about the axis of joint A, B or C"),
+    Family("joint_mass", JointMass,
+           {"joint": (True, "joint"), "limb": (False, "limb"), "m": (True, "nonneg"), "I": (False, "nonneg")},
+           (Strength("m", *MASS, sign=1, neutral=MASS[1], weak=M_WEAK),
+            Strength("I", *INERTIA, sign=1, neutral=INERTIA[1], weak=I_WEAK)),
+           "joint", "rigid mass m (kg) with isotropic rotary inertia I (kg m^2) at joint A, B or C"),
+    Family("foot_compliance", FootCompliance,
+           {"limb": (False, "limb"), "k_n": (True, "nonneg"), "k_t": (True, "nonneg")},
+           (Strength("k_n", *K_FOOT, sign=-1, neutral=K_FOOT[2], weak=K_WEAK_FOOT),
+            Strength("k_t", K_FOOT[0] / 4, *K_FOOT[1:], sign=-1, neutral=K_FOOT[2], weak=K_WEAK_FOOT)),
+           "limb", "springs k_n (wall normal) and k_t (wall plane) between foot D and the wall, N/m"),
+    Family("payload", Payload,
+           {"m": (True, "nonneg"), "offset": (True, "vec3")},
+           (Strength("m", 1.0, 1.0e-3, 50.0, sign=1, neutral=1.0e-3, weak=M_WEAK),
+            Strength("offset", 0.0, -0.3, 0.3, False, 0, neutral=0.0, weak=0.0),
+            Strength("offset", 0.0, -0.3, 0.3, False, 1, neutral=0.0, weak=0.0),
+            Strength("offset", 0.05, -0.2, 0.5, False, 2, neutral=0.05, weak=0.0)),
+           "robot", "rigid point mass m (kg) on the platform at offset (u, v, w) (m)"),
+    Family("rod_stiffness", RodStiffness,
+           {"limb": (False, "limb"), "rod": (True, "rod"), "factor": (False, "positive"),
+            "span": (False, "span"), "EA_factor": (False, "positive"), "GJ_factor": (False, "positive")},
+           (Strength("factor", *FACTOR),),
+           "rod", "factor on a rod's EI (optionally over a span [s0, s1]), optional EA_factor, GJ_factor"),
+    Family("material", Material,
+           {"E_factor": (False, "positive"), "density_factor": (False, "positive")},
+           (Strength("E_factor", 1.0, 0.3, 3.0), Strength("density_factor", 1.0, 0.3, 3.0)),
+           "robot", "factors on E (G follows) and on the rods' density"),
+)
+#: family name -> its row of :data:`FAMILY_TABLE`.
+FAMILY = {f.name: f for f in FAMILY_TABLE}
+#: family name -> effect record class.
+FAMILIES = {f.name: f.record for f in FAMILY_TABLE}
+
+
+def family_table_markdown() -> str:
+    """The family table as the docs show it (``docs/effects.md``)."""
+    lines = ["| family | meaning | site | parameter: start, bounds (calibration) |", "| --- | --- | --- | --- |"]
+    for f in FAMILY_TABLE:
+        params = "; ".join(f"{p.key}{'' if p.index is None else f'[{p.index}]'}: {p.start:g}, "
+                           f"[{p.lower:g}, {p.upper:g}]{'' if p.log else ' (linear)'}" for p in f.strengths)
+        lines.append(f"| `{f.name}` | {f.meaning} | {f.site} | {params} |")
+    return "\n".join(lines)
+
+
+def _number(value, where):
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise ModelFileError(f"{where}: must be a finite number, got {value!r}")
+    return float(value)
+
+
+def _check(kind, value, where):
+    if kind == "nonneg":
+        v = _number(value, where)
+        if v < 0:
+            raise ModelFileError(f"{where}: must not be negative, got {v!r}")
+        return v
+    if kind == "positive":
+        v = _number(value, where)
+        if v <= 0:
+            raise ModelFileError(f"{where}: must be positive, got {v!r}")
+        return v
+    if kind == "joint":
+        if value not in JOINT_NAMES:
+            raise ModelFileError(f"{where}: joint must be one of {list(JOINT_NAMES)}, got {value!r}")
+        return value
+    if kind == "rod":
+        if value not in (*ROD_NAMES, "all"):
+            raise ModelFileError(f"{where}: rod must be one of {[*ROD_NAMES, 'all']}, got {value!r}")
+        return value
+    if kind == "limb":
+        if value == "all":
+            return value
+        if isinstance(value, bool) or value not in LIMBS:
+            raise ModelFileError(f"{where}: limb must be 'all' or 1..4, got {value!r}")
+        return int(value)
+    if kind == "vec3":
+        if not isinstance(value, (list, tuple)) or len(value) != 3:
+            raise ModelFileError(f"{where}: must be a list of three numbers (m), got {value!r}")
+        return tuple(_number(v, f"{where}[{i}]") for i, v in enumerate(value))
+    if kind == "span":
+        if not isinstance(value, (list, tuple)) or len(value) != 2:
+            raise ModelFileError(f"{where}: must be [s0, s1], got {value!r}")
+        s0, s1 = (_number(v, f"{where}[{i}]") for i, v in enumerate(value))
+        if not 0.0 <= s0 < s1 <= 1.0:
+            raise ModelFileError(f"{where}: must satisfy 0 <= s0 < s1 <= 1, got {[s0, s1]}")
+        return (s0, s1)
+    raise AssertionError(kind)
+
+
+def effect_from_dict(obj, where: str = "effect"):
+    """An effect record from its JSON object; ``where`` names it in errors."""
+    if not isinstance(obj, dict):
+        raise ModelFileError(f"{where}: must be an object with a 'family' key")
+    family = obj.get("family")
+    if family not in FAMILIES:
+        raise ModelFileError(f"{where}: unknown effect family {family!r}; known: {sorted(FAMILIES)}")
+    schema = FAMILY[family].schema
+    unknown = sorted(set(obj) - set(schema) - {"family"})
+    if unknown:
+        raise ModelFileError(f"{where}: unknown key(s) {unknown} for family {family}; "
+                             f"allowed: {sorted(schema)}")
+    kwargs = {}
+    for key, (required, kind) in schema.items():
+        if key not in obj:
+            if required:
+                raise ModelFileError(f"{where}: family {family} needs key {key!r}")
+            continue
+        kwargs[key] = _check(kind, obj[key], f"{where}.{key}")
+    return FAMILIES[family](**kwargs)
+
+
+def effect_to_dict(effect) -> dict:
+    """JSON object of an effect (the model-file format)."""
+    d = asdict(effect)
+    out = {"family": d.pop("family")}
+    for k, v in d.items():
+        out[k] = list(v) if isinstance(v, tuple) else v
+    return out
+
+
+def validate_effects(effects) -> tuple:
+    """Check a list of effects for conflicts; return it as a tuple.
+
+    Two effects on the same joint, foot, or overlapping span of a rod, or two
+    ``material`` effects, are an error: their combination would be a guess.
+    """
+    effects = tuple(effects)
+    seen = {}
+    spans = {}
+    for n, e in enumerate(effects):
+        if not isinstance(e, tuple(FAMILIES.values())):
+            raise ModelFileError(f"effects[{n}]: not an effect: {e!r}")
+        keys = []
+        if isinstance(e, (JointCompliance, JointMass)):
+            keys = [(e.family, limb, e.joint) for limb in e.limbs()]
+        elif isinstance(e, FootCompliance):
+            keys = [(e.family, limb) for limb in e.limbs()]
+        elif isinstance(e, Material):
+            keys = [(e.family,)]
+        elif isinstance(e, RodStiffness):
+            for limb in e.limbs():
+                for rod in e.rods():
+                    for m, (s0, s1) in spans.get((limb, rod), []):
+                        if e.span[0] < s1 and s0 < e.span[1]:
+                            raise ModelFileError(f"effects[{n}]: rod_stiffness on limb {limb} rod {rod} overlaps "
+                                                 f"effects[{m}] (spans {list(e.span)} and {[s0, s1]})")
+                    spans.setdefault((limb, rod), []).append((n, e.span))
+        for key in keys:
+            if key in seen:
+                raise ModelFileError(f"effects[{n}]: {e.family} given twice for "
+                                     f"{' '.join(map(str, key[1:])) or 'the robot'} (also effects[{seen[key]}])")
+            seen[key] = n
+    return effects
+
+
+# --- how effects enter the model ---------------------------------------------------------
+def compliant_joints(effects) -> set:
+    """(limb, joint) pairs with a torsional spring (they get a relative-rotation coordinate)."""
+    return {(limb, e.joint) for e in effects if isinstance(e, JointCompliance) for limb in e.limbs()}
+
+
+def compliant_feet(effects) -> set:
+    """Limbs whose foot translates on springs (they get three translation coordinates)."""
+    return {limb for e in effects if isinstance(e, FootCompliance) for limb in e.limbs()}
+
+
+def material_factors(effects) -> tuple:
+    """(E_factor, density_factor) of the ``material`` effect, (1, 1) without one."""
+    for e in effects:
+        if isinstance(e, Material):
+            return e.E_factor, e.density_factor
+    return 1.0, 1.0
+
+
+def rod_breakpoints(effects, limb: int, rod: str) -> set:
+    """Span ends of ``rod_stiffness`` effects on this rod: they become element nodes."""
+    return {s for e in effects if isinstance(e, RodStiffness) and limb in e.limbs() and rod in e.rods()
+            for s in e.span}
+
+
+def element_factors(effects, limb: int, rod: str, nodes_s) -> np.ndarray:
+    """Factors (EI, EA, GJ) of each element of a rod, shape (m, 3)."""
+    s = np.asarray(nodes_s, dtype=float)
+    factors = np.ones((s.size - 1, 3))
+    mid = 0.5 * (s[:-1] + s[1:])
+    for e in effects:
+        if isinstance(e, RodStiffness) and limb in e.limbs() and rod in e.rods():
+            inside = (mid > e.span[0]) & (mid < e.span[1])
+            factors[inside] *= (e.factor, e.EA_factor, e.GJ_factor)
+    return factors
+
+
+def effect_terms(effect, layout, geometry) -> list:
+    """Contributions ``(matrix, C, Gamma)`` of one effect at a pose.
+
+    ``matrix`` is ``'K'`` or ``'M'``; the effect adds ``Gamma^T C Gamma`` to it
+    (``C`` dense (k, k), ``Gamma`` a :class:`~srrr_pin.coordinates.LocalMap`, shape (k, n)).
+    With a batch of poses in ``geometry`` (leading axis P), pose-dependent maps have
+    values of shape (P, k, c).  Effects that change the rods
+    (``rod_stiffness``, ``material``) act on the element sections instead and
+    return nothing here.
+    """
+    terms = []
+    if isinstance(effect, JointCompliance):
+        for limb in effect.limbs():
+            idx = layout.relative[(limb, effect.joint)]
+            terms.append(("K", np.array([[effect.k]]), selection(layout, idx, 1)))
+    elif isinstance(effect, FootCompliance):
+        for limb in effect.limbs():
+            idx = layout.foot_translation[limb]
+            # the wall normal is world z (conventions.md)
+            terms.append(("K", np.diag([effect.k_t, effect.k_t, effect.k_n]), selection(layout, idx, 3)))
+    elif isinstance(effect, JointMass):
+        C = np.diag([effect.m] * 3 + [effect.I] * 3)
+        for limb in effect.limbs():
+            k = LIMBS.index(limb)
+            if effect.joint == "A":
+                gamma = rigid_map(layout, geometry.points[..., k, 0, :] - geometry.origin)
+            else:
+                gamma = selection(layout, layout.joint_node[(limb, effect.joint)], 6)
+            terms.append(("M", C, gamma))
+    elif isinstance(effect, Payload):
+        arm = geometry.rotation @ np.asarray(effect.offset)  # p - o in world axes
+        terms.append(("M", effect.m * np.eye(3), rigid_map(layout, arm, rows_wanted=3)))
+    return terms

@@ -1,0 +1,165 @@
+"""Modal solution of (K - omega^2 M) phi = 0 (paper Eqs. 45-46).
+
+At symmetric poses natural frequencies repeat (paper2: f1 = f2).  An iterative
+solver asked for exactly N modes can return one of a repeated pair and miss the
+other, so the sparse path asks for a margin of extra modes and keeps the lowest
+N; the dense path computes the lowest N exactly.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.linalg as sla
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+#: Below this many coordinates the dense LAPACK solver is used (exact, never misses a mode).
+DENSE_LIMIT = 1500
+#: Shift of the sparse shift-invert solver (rad^2/s^2): negative, so that a singular K
+#: (a released foot, a free joint) still factorises and the lowest modes are found.
+SHIFT = -((2 * np.pi * 1.0) ** 2)
+
+
+def margin_for(n_modes: int) -> int:
+    """Extra modes computed beyond the ``n_modes`` wanted: the one rule for every margin.
+
+    An iterative solver asked for exactly N modes can miss one of a repeated pair,
+    and a measured mode may pair with a model mode above the highest one wanted
+    (missing modes): both ask for this margin.
+    """
+    return max(6, n_modes // 2)
+
+
+def _dense(K, M, n_modes, vectors):
+    """LAPACK: every pair by divide and conquer (gvd), the lowest ``n_modes`` by bisection (gvx)."""
+    Kd = K.toarray() if sp.issparse(K) else np.asarray(K)
+    if M is None:  # standard problems, a stack of them allowed (..., n, n)
+        if n_modes is not None:
+            raise ValueError("a standard eigenproblem is solved whole: n_modes must be None")
+        return np.linalg.eigh(Kd) if vectors else (np.linalg.eigvalsh(Kd), None)
+    Md = M.toarray() if sp.issparse(M) else np.asarray(M)
+    if n_modes is None:
+        out = sla.eigh(Kd, Md, driver="gvd", eigvals_only=not vectors)
+    else:
+        out = sla.eigh(Kd, Md, subset_by_index=[0, n_modes - 1], driver="gvx", eigvals_only=not vectors)
+    return out if vectors else (out, None)
+
+
+def _sparse(K, M, n_modes, vectors):
+    """ARPACK shift-invert about :data:`SHIFT`, with :func:`margin_for` extra modes; mass-normalised."""
+    n = K.shape[0]
+    if n_modes is None:
+        raise ValueError("the sparse solver finds the lowest modes: give n_modes")
+    k = min(n - 1, n_modes + margin_for(n_modes))
+    w, v = spla.eigsh(sp.csc_matrix(K), k=k, M=sp.csc_matrix(M), sigma=SHIFT, which="LM")
+    order = np.argsort(w)[:n_modes]
+    w, v = w[order], v[:, order]
+    v = v / np.sqrt(np.einsum("ij,ij->j", v, M @ v))
+    return w, (v if vectors else None)
+
+
+#: The eigen solvers, by name: ``solver(K, M, n_modes, vectors) -> (eigenvalues, vectors or None)``.
+SOLVERS = {"dense": _dense, "sparse": _sparse}
+
+
+def solve_eigen(K, M, n_modes: int | None = None, solver="auto", vectors: bool = True):
+    """Lowest ``n_modes`` eigenpairs of the pencil (K, M): the one place where eigenproblems are solved.
+
+    Parameters
+    ----------
+    K, M : sparse or dense, shape (n, n)
+        Symmetric stiffness (positive semi-definite) and mass (positive definite).
+        ``M=None``: the standard problem of K, which may be a stack (..., n, n).
+    n_modes : int, optional
+        How many of the lowest pairs (default: all; the dense solver only).
+    solver : {'auto', 'dense', 'sparse'} or callable
+        ``'auto'``: dense LAPACK up to :data:`DENSE_LIMIT` coordinates, else sparse
+        shift-invert; a callable ``solver(K, M, n_modes, vectors)`` is used as given.
+    vectors : bool
+        Compute the eigenvectors (else the second result is None).
+
+    Returns
+    -------
+    eigenvalues : ndarray, shape (n_modes,) (or (..., n))
+        omega^2 (rad^2/s^2), ascending.
+    vectors : ndarray, shape (n, n_modes), or None
+        Mass-normalised (phi^T M phi = I), signs as the solver returns them
+        (:func:`fix_signs` makes them reproducible).
+    """
+    n = K.shape[-1]
+    if n_modes is not None and not 1 <= n_modes <= n:
+        raise ValueError(f"n_modes must lie in 1..{n}, got {n_modes}")
+    if solver == "auto":
+        solver = "dense" if n <= DENSE_LIMIT or M is None else "sparse"
+    if not callable(solver):
+        if solver not in SOLVERS:
+            raise ValueError(f"unknown eigen solver {solver!r}; choose from {['auto', *SOLVERS]}")
+        solver = SOLVERS[solver]
+    return solver(K, M, n_modes, vectors)
+
+
+def fix_signs(v) -> np.ndarray:
+    """Mode shapes ``v`` (n, m) with the largest component of each positive."""
+    idx = np.argmax(np.abs(v), axis=0)
+    return v * np.sign(v[idx, np.arange(v.shape[1])])
+
+
+def frequencies_hz(eigenvalues) -> np.ndarray:
+    """f = omega / (2 pi) (Hz), Eq. (46); round-off negatives of rigid modes become 0."""
+    return np.sqrt(np.clip(np.asarray(eigenvalues, dtype=float), 0.0, None)) / (2.0 * np.pi)
+
+
+def compute_modes(model, data, n_modes: int = 6, method="auto"):
+    """Natural frequencies and mode shapes at the pose set in ``data``.
+
+    Assembles K and M first if ``data`` does not hold them.
+
+    Returns
+    -------
+    freq_hz : ndarray, shape (n_modes,)
+    modes : ndarray, shape (n, n_modes)
+        Mass-normalised; also stored in ``data.freq_hz`` and ``data.modes``.
+    """
+    if data.K is None or data.M is None:
+        from .assembly import assemble
+
+        assemble(model, data)
+    w, v = solve_eigen(data.K, data.M, n_modes, method)
+    data.freq_hz = frequencies_hz(w)
+    data.modes = fix_signs(v)
+    return data.freq_hz, data.modes
+
+
+def natural_frequencies(model, pose, n_modes: int = 6) -> np.ndarray:
+    """Convenience: the first ``n_modes`` natural frequencies (Hz) of ``model`` at ``pose``."""
+    from .model import set_pose
+
+    data = model.createData()
+    set_pose(model, data, pose)
+    return compute_modes(model, data, n_modes)[0]
+
+
+def predict(model, poses, n_modes: int, progress: bool = False) -> list:
+    """Frequencies of ``model`` at each pose, one solution per pose.
+
+    Returns
+    -------
+    list of dict
+        ``{"pose": name, "dof": coordinates, "freq_hz": [f1, ..., fN]}`` per pose.
+    """
+    from .model import set_pose
+
+    data = model.createData()
+    out = []
+    iterator = poses
+    if progress and len(poses) > 1:
+        import sys
+
+        from tqdm import tqdm
+
+        iterator = tqdm(poses, desc="poses", unit="pose", file=sys.stderr)
+    for pose in iterator:
+        set_pose(model, data, pose)
+        f, _ = compute_modes(model, data, n_modes)
+        out.append({"pose": pose.name, "dof": model.n_dof, "freq_hz": [float(x) for x in f]})
+    return out

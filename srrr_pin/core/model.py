@@ -1,0 +1,317 @@
+"""The robot model (immutable description) and its data (per-pose workspace).
+
+As in Pinocchio, a :class:`Model` describes the robot and never changes; a
+:class:`Data` holds everything computed at a pose.  Algorithms are functions
+``verb(model, data, ...)``:
+
+>>> from srrr_pin import build_model, named_pose, set_pose, assemble, compute_modes
+>>> model = build_model(elements_per_rod=3)
+>>> data = model.createData()
+>>> _ = set_pose(model, data, named_pose("paper1"))
+>>> K, M = assemble(model, data)
+>>> K.shape                      # 72 t - 6 coordinates
+(210, 210)
+>>> freqs, _ = compute_modes(model, data, 6)
+>>> bool(40 < freqs[0] < 43)
+True
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property, lru_cache
+
+import numpy as np
+
+from ..errors import ModelFileError
+from .beam import MASS_KINDS, Section, rod_matrices
+from .coordinates import ROD_ORDER, build_layout, stack_node_rows
+from .effects import (
+    RodStiffness,
+    compliant_feet,
+    compliant_joints,
+    effect_to_dict,
+    element_factors,
+    material_factors,
+    rod_breakpoints,
+    validate_effects,
+)
+from .kinematics import (
+    Pose,
+    configurations,
+    geometry_from_placements,
+    limb_angles,
+    limb_placements,
+    pinocchio_ids,
+)
+from .parameters import Parameters
+from .urdf import build_pinocchio_model
+
+#: Span ends closer than this (in s) to an existing node snap onto it.
+NODE_MERGE_TOLERANCE = 1e-9
+
+
+@dataclass(frozen=True, eq=False)
+class RodModel:
+    """One rod's discretisation and local matrices (pose independent).
+
+    Attributes
+    ----------
+    limb : int
+    rod : str
+    length : float
+        m.
+    nodes_s : ndarray, shape (m + 1,)
+        Node positions along the rod (0 at its first-named joint).
+    sections : tuple of Section, length m
+    K_local, M_local : ndarray, shape (6 (m + 1), 6 (m + 1))
+        Rod stiffness and mass in rod axes, Eq. (19), over the node DOFs.  For a
+        condensed rod (Craig-Bampton superelement, :mod:`srrr_pin.reductions`) they are
+        over the rod's coordinates instead: the six DOFs of each end node, then
+        ``modes`` modal coordinates; shape (12 + modes, 12 + modes).
+    modes : int
+        Modal coordinates of a condensed rod (0 otherwise).
+    recovery : ndarray or None, shape (6 (m + 1), 12 + modes)
+        Of a condensed rod: the local DOFs of all its nodes from its coordinates
+        (``None`` for a full rod).
+    H_local : ndarray or None, shape (12 + modes, 12 + modes)
+        Of a condensed rod: its residual-flexibility term (kg^2/N, rod axes), the
+        first-order effect of the omitted fixed-interface modes
+        (:func:`srrr_pin.reductions.condense_rod`); ``None`` for a full rod.
+    """
+
+    limb: int
+    rod: str
+    length: float
+    nodes_s: np.ndarray
+    sections: tuple
+    K_local: np.ndarray
+    M_local: np.ndarray
+    modes: int = 0
+    recovery: np.ndarray | None = None
+    H_local: np.ndarray | None = None
+
+    @property
+    def dof_nodes_s(self) -> np.ndarray:
+        """Positions of the nodes that carry coordinates: all nodes, or the two ends of a condensed rod."""
+        return self.nodes_s if self.recovery is None else self.nodes_s[[0, -1]]
+
+
+@dataclass(frozen=True, eq=False)
+class Model:
+    """Immutable description of the flexible 4SRRR robot.
+
+    Build it with :func:`build_model` or :func:`load_model`.
+
+    Attributes
+    ----------
+    parameters : Parameters
+    effects : tuple
+        Effect records (:mod:`srrr_pin.effects`).
+    elements_per_rod : int
+        t.
+    mass : {'consistent', 'paper'}
+    pin_model : pinocchio.Model
+        From the generated URDF, free-flyer root.
+    rods : dict
+        ``(limb, rod) -> RodModel``.
+    layout : CoordinateLayout
+    reduction : str or None
+        ``None`` for the full model; what condensed it otherwise (e.g.
+        ``'craig-bampton k=4'``, :func:`srrr_pin.reductions.craig_bampton_model`).
+    """
+
+    parameters: Parameters
+    effects: tuple
+    elements_per_rod: int
+    mass: str
+    pin_model: object
+    rods: dict
+    layout: object
+    reduction: str | None = None
+
+    @cached_property
+    def gamma_key(self) -> tuple:
+        """What the map Gamma depends on besides the pose: the coordinate labels and the rod nodes."""
+        return (self.layout.labels, tuple(tuple(r.nodes_s) for r in self.rods.values()))
+
+    @property
+    def n_dof(self) -> int:
+        """Number of independent coordinates (72 t - 6 for the nominal model)."""
+        return self.layout.n
+
+    def createData(self) -> Data:  # noqa: N802 - Pinocchio's name
+        return Data(self)
+
+    def to_dict(self) -> dict:
+        """The model-file JSON object of this model."""
+        return {
+            "parameters": self.parameters.to_dict(),
+            "elements_per_rod": self.elements_per_rod,
+            "mass": self.mass,
+            "effects": [effect_to_dict(e) for e in self.effects],
+        }
+
+
+class Data:
+    """Per-pose workspace of a :class:`Model`.
+
+    Attributes
+    ----------
+    pin_data : pinocchio.Data
+    pin_ids : PinocchioIds
+        Joint and frame ids of the robot in ``model.pin_model``.
+    pose : Pose or None
+    q : ndarray or None
+        Pinocchio configuration.
+    geometry : LimbGeometry or None
+    rod_gamma : scipy.sparse matrix or None
+        Map from coordinates to rod node DOFs.
+    K, M : scipy.sparse matrices or None
+    assembly_plan : AssemblyPlan or None
+        Pose-independent assembly structure, built at the first assembly and kept.
+    freq_hz : ndarray or None
+    modes : ndarray or None
+        Mass-normalised mode shapes, shape (n, N).
+    """
+
+    def __init__(self, model: Model):
+        self.pin_data = model.pin_model.createData()
+        self.pin_ids = pinocchio_ids(model.pin_model)
+        self.pose = None
+        self.q = None
+        self.geometry = None
+        self._rod_gamma = None
+        self._rod_map_values = None
+        self.K = None
+        self.M = None
+        self.assembly_plan = None
+        self.freq_hz = None
+        self.modes = None
+
+    @property
+    def rod_gamma(self):
+        """Map from the coordinates to the world DOFs of all rod nodes (scipy sparse), built when first used."""
+        if self._rod_gamma is None and self._rod_map_values is not None:
+            self._rod_gamma = stack_node_rows(self.assembly_plan.maps, self._rod_map_values)
+        return self._rod_gamma
+
+    @rod_gamma.setter
+    def rod_gamma(self, value):
+        self._rod_gamma = value
+        if value is None:
+            self._rod_map_values = None
+
+    def set_rod_map_values(self, flat) -> None:
+        """Keep the rods' map values of the current pose (:func:`~srrr_pin.coordinates.rod_map_values`)."""
+        self._rod_map_values = flat
+        self._rod_gamma = None
+
+
+def rod_nodes(elements_per_rod: int, breakpoints=()) -> np.ndarray:
+    """t uniform elements, with extra nodes at ``breakpoints`` (merged within tolerance)."""
+    s = list(np.linspace(0.0, 1.0, elements_per_rod + 1))
+    for b in sorted(breakpoints):
+        if min(abs(b - x) for x in s) > NODE_MERGE_TOLERANCE:
+            s.append(b)
+    return np.array(sorted(s))
+
+
+def _sections(p: Parameters, factors: np.ndarray, e_factor: float, rho_factor: float) -> tuple:
+    E, G = p.E * e_factor, p.G * e_factor
+    A, I, J, As = p.area, p.second_moment, p.polar_moment, p.shear_area
+    rho = p.density * rho_factor
+    out = []
+    for f_ei, f_ea, f_gj in factors:
+        out.append(Section(EA=E * A * f_ea, GJ=G * J * f_gj, EIy=E * I * f_ei, EIz=E * I * f_ei,
+                           GAy=G * As, GAz=G * As, rhoA=rho * A, rhoIy=rho * I, rhoIz=rho * I, rhoJ=rho * J))
+    return tuple(out)
+
+
+@lru_cache(maxsize=4096)
+def _rod_model(p: Parameters, limb: int, rod: str, t: int, mass: str, rod_effects: tuple, material: tuple) -> RodModel:
+    """One rod's discretisation and matrices; cached, since calibration rebuilds models often."""
+    s = rod_nodes(t, rod_breakpoints(rod_effects, limb, rod))
+    sections = _sections(p, element_factors(rod_effects, limb, rod, s), *material)
+    length = p.rod_length(rod)
+    K, M = rod_matrices(s, length, sections, mass)
+    for a in (s, K, M):
+        a.setflags(write=False)
+    return RodModel(limb, rod, length, s, sections, K, M)
+
+
+def build_model(parameters: Parameters | None = None, effects=(), elements_per_rod: int = 10,
+                mass: str = "consistent") -> Model:
+    """Build a :class:`Model`.
+
+    Parameters
+    ----------
+    parameters : Parameters, optional
+        Defaults: the stated parameters (conventions.md).
+    effects : sequence of effect records
+        See :mod:`srrr_pin.effects`.
+    elements_per_rod : int
+        t >= 1 Timoshenko elements per rod.
+    mass : {'consistent', 'paper'}
+        Element mass matrix (see :mod:`srrr_pin.beam`).
+    """
+    p = parameters or Parameters()
+    t = elements_per_rod
+    if isinstance(t, bool) or not isinstance(t, (int, np.integer)) or t < 1:
+        raise ModelFileError(f"elements_per_rod must be an integer >= 1, got {elements_per_rod!r}")
+    if mass not in MASS_KINDS:
+        raise ModelFileError(f"unknown mass matrix {mass!r}; choose from {sorted(MASS_KINDS)}")
+    effects = validate_effects(effects)
+    material = material_factors(effects)
+    rods = {}
+    for limb, rod in ROD_ORDER:
+        rod_effects = tuple(e for e in effects if isinstance(e, RodStiffness) and limb in e.limbs() and rod in e.rods())
+        rods[(limb, rod)] = _rod_model(p, limb, rod, int(elements_per_rod), mass, rod_effects, material)
+    layout = build_layout({k: r.nodes_s for k, r in rods.items()}, compliant_joints(effects), compliant_feet(effects))
+    return Model(p, effects, int(elements_per_rod), mass, build_pinocchio_model(p), rods, layout)
+
+
+def set_pose(model: Model, data: Data, pose: Pose):
+    """Inverse kinematics -> q -> Pinocchio frame placements -> rod geometry.
+
+    Clears what ``data`` held for a previous pose.
+
+    Returns
+    -------
+    LimbGeometry
+
+    Raises
+    ------
+    PoseError
+        Unreachable pose (names the pose and the limb).
+    """
+    geometry, q = _geometries(model, data, [pose], batch=False)
+    data.pose, data.q, data.geometry = pose, q[0], geometry
+    data.rod_gamma = data.K = data.M = data.freq_hz = data.modes = None
+    return geometry
+
+
+def _geometries(model: Model, data: Data, poses, batch: bool = True) -> tuple:
+    """IK (vectorised) -> q -> Pinocchio placements per pose -> geometry (a batch, or one pose)."""
+    angles = limb_angles(poses, model.parameters)
+    q = configurations(model.pin_model, poses, angles, data.pin_ids)
+    placements = [limb_placements(model.pin_model, data.pin_data, qi, data.pin_ids) for qi in q]
+    if not batch:
+        return geometry_from_placements(*placements[0], poses), q
+    joints, feet, root = (np.array(x) for x in zip(*placements))
+    return geometry_from_placements(joints, feet, root, poses), q
+
+
+def pose_geometries(model: Model, data: Data, poses):
+    """The geometry of many poses at once (IK and geometry vectorised, Pinocchio per pose): a batch.
+
+    Same as :func:`set_pose` on each pose, stacked
+    (:func:`~srrr_pin.kinematics.stack_geometries`); ``data`` only lends its Pinocchio
+    workspace (its pose is left as it was).
+
+    Raises
+    ------
+    PoseError
+        The first unreachable pose (names it and the limb).
+    """
+    return _geometries(model, data, list(poses))[0]

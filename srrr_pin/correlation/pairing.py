@@ -1,0 +1,134 @@
+"""Pairing measured modes with model modes.
+
+Measured ``mode`` labels are ordinals of the identified modes, not model mode
+numbers: modes can be missing, and at symmetric poses two modes share a
+frequency with an arbitrary basis of shapes.  So:
+
+* model modes whose frequencies lie within :data:`GROUP_TOLERANCE` of each other
+  form a *group* (a repeated pair at a symmetric pose), compared as a subspace;
+* with shapes, the cost of pairing measured mode j with model mode k is
+  ``1 - MAC`` of j against k's group subspace plus a weak frequency term; without
+  shapes it is the squared log frequency ratio (whose optimal assignment keeps the
+  frequency order);
+* one assignment over all modes of a pose (Hungarian algorithm); measured modes
+  paired into the same group take its members in ascending frequency.
+
+Pairing is redone whenever the model changes (modes switch order when
+parameters change).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import linear_sum_assignment
+
+from .mac import repeated_groups
+
+#: Model modes closer than this (relative) are a repeated group.
+GROUP_TOLERANCE = 2e-3
+#: Frequency scale of the pairing cost when shapes exist (log ratio).
+FREQUENCY_SCALE = 0.3
+
+
+def model_groups(freq_hz, tolerance: float = GROUP_TOLERANCE) -> list:
+    """Consecutive model modes within ``tolerance`` (relative): list of index tuples."""
+    return repeated_groups(np.asarray(freq_hz, dtype=float), rtol=tolerance)
+
+
+def group_macs(meas_shapes, model_shapes, groups) -> np.ndarray:
+    """MAC of each measured shape against each model group's subspace.
+
+    The same as :func:`~srrr_pin.correlation.subspace_mac` of a mode against a
+    group, computed with one orthonormal basis per group and sensor mask.
+
+    Parameters
+    ----------
+    meas_shapes : ndarray, shape (m, L)
+        NaN where a sensor component was not measured.
+    model_shapes : ndarray, shape (L, K)
+    groups : list of tuples of model mode indices
+
+    Returns
+    -------
+    ndarray, shape (m, len(groups))
+        NaN for measured modes without a shape.
+    """
+    m = meas_shapes.shape[0]
+    out = np.full((m, len(groups)), np.nan)
+    masks = ~np.isnan(meas_shapes)
+    for key in {tuple(row) for row in masks if row.any()}:
+        mask = np.array(key)
+        rows = [j for j in range(m) if tuple(masks[j]) == key]
+        psi = meas_shapes[np.ix_(rows, np.flatnonzero(mask))]
+        psi = psi / np.linalg.norm(psi, axis=1, keepdims=True)
+        A = model_shapes[mask]
+        for c, g in enumerate(groups):
+            q, _ = np.linalg.qr(A[:, list(g)])
+            out[rows, c] = np.sum((psi @ q) ** 2, axis=1)
+    return out
+
+
+@dataclass(frozen=True)
+class Pairing:
+    """Pairing of the measured modes of one pose.
+
+    Attributes
+    ----------
+    index : tuple of int
+        Model mode (0-based, ascending frequency) of each measured mode.
+    groups : tuple of tuples
+        The model group (indices) each measured mode is compared with.
+    """
+
+    index: tuple
+    groups: tuple
+
+
+def pair_modes(meas_freq, model_freq, meas_shapes=None, model_shapes=None,
+               tolerance: float = GROUP_TOLERANCE) -> Pairing:
+    """Pair measured modes of one pose with model modes.
+
+    Parameters
+    ----------
+    meas_freq : array_like, shape (m,)
+        Measured frequencies (Hz), ascending.
+    model_freq : array_like, shape (K,)
+        Model frequencies (Hz), ascending, K >= m.
+    meas_shapes : ndarray or None, shape (m, L)
+        Measured shapes over L sensor components, NaN where not measured; a row of
+        NaN means no shape for that mode.
+    model_shapes : ndarray or None, shape (L, K)
+        Model shapes at the same sensor components.
+
+    Returns
+    -------
+    Pairing
+    """
+    fm = np.asarray(meas_freq, dtype=float)
+    fk = np.asarray(model_freq, dtype=float)
+    m, K = fm.size, fk.size
+    if K < m:
+        raise ValueError(f"need at least as many model modes ({K}) as measured ones ({m})")
+    groups = model_groups(fk, tolerance)
+    group_of = {k: g for g in groups for k in g}
+    log_ratio = np.log(fk[None, :] / fm[:, None])
+    cost = log_ratio**2
+    if meas_shapes is not None and model_shapes is not None:
+        mac = group_macs(meas_shapes, model_shapes, groups)  # (m, n_groups), nan where no shape
+        column = np.array([groups.index(group_of[k]) for k in range(K)])
+        for j in range(m):
+            if not np.isnan(mac[j]).all():
+                cost[j] = (log_ratio[j] / FREQUENCY_SCALE) ** 2 + 1.0 - mac[j, column]
+    rows, cols = linear_sum_assignment(cost)
+    index = np.empty(m, dtype=int)
+    index[rows] = cols
+    # measured modes sharing a model group take its members in ascending frequency
+    for g in groups:
+        members = [j for j in range(m) if index[j] in g]
+        if len(members) > 1:
+            chosen = sorted(index[j] for j in members)
+            for j, k in zip(sorted(members, key=lambda j: fm[j]), chosen):
+                index[j] = k
+    return Pairing(tuple(int(k) for k in index), tuple(group_of[int(k)] for k in index))

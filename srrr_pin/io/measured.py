@@ -1,0 +1,234 @@
+"""Measured modal data: the folder format of conventions.md, read strictly.
+
+A folder holds ``poses.csv``, ``modes.csv``, ``sensors.csv`` and optionally
+``shapes.csv``.  ``mode`` is a label within its pose (1, 2, ... in ascending
+frequency of the modes that were identified), not the model's mode number.
+
+Every problem is an error naming the file, row and column: a bad value, a
+duplicated id, a mode of an unknown pose, a shape of an unknown mode, an unknown
+sensor, a sensor on an unknown body, an unreachable pose.  Nothing is dropped.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..core.parameters import ROD_NAMES
+from ..errors import DataFormatError
+from .poses import read_poses
+from .tables import read_table
+
+_ROD_BODY = re.compile(r"^limb([1-4])\.(AB|BC|CD)$")
+
+
+@dataclass(frozen=True)
+class Sensor:
+    """A triaxial sensor.
+
+    Attributes
+    ----------
+    name : str
+    body : str
+        ``'platform'`` or ``'limb<i>.<AB|BC|CD>'``.
+    s : float or None
+        Position along the rod from its first-named joint, in [0, 1] (rod sensors).
+    uvw : tuple of 3 float or None
+        Position in the platform frame (m) (platform sensors).
+    """
+
+    name: str
+    body: str
+    s: float | None = None
+    uvw: tuple | None = None
+
+    @property
+    def limb(self) -> int | None:
+        m = _ROD_BODY.match(self.body)
+        return int(m.group(1)) if m else None
+
+    @property
+    def rod(self) -> str | None:
+        m = _ROD_BODY.match(self.body)
+        return m.group(2) if m else None
+
+
+@dataclass
+class PoseModes:
+    """Measured modes of one pose.
+
+    Attributes
+    ----------
+    labels : ndarray of int, shape (m,)
+        Mode labels, ascending.
+    freq_hz : ndarray, shape (m,)
+    shapes : ndarray or None, shape (m, n_sensors, 3)
+        World-axis displacement at each sensor, arbitrary scale and sign per mode;
+        NaN where a sensor has no reading for that mode.
+    """
+
+    labels: np.ndarray
+    freq_hz: np.ndarray
+    shapes: np.ndarray | None = None
+
+
+@dataclass
+class MeasuredData:
+    """A measured-data folder.
+
+    Attributes
+    ----------
+    path : Path
+    poses : list of Pose
+    sensors : list of Sensor
+    modes : dict
+        pose name -> PoseModes.
+    """
+
+    path: Path
+    poses: list
+    sensors: list
+    modes: dict = field(default_factory=dict)
+
+    @property
+    def has_shapes(self) -> bool:
+        return any(m.shapes is not None for m in self.modes.values())
+
+    def pose(self, name: str):
+        return next(p for p in self.poses if p.name == name)
+
+    def subset(self, names) -> MeasuredData:
+        """The same data restricted to the poses ``names``."""
+        names = list(names)
+        return MeasuredData(self.path, [self.pose(n) for n in names], self.sensors,
+                            {n: self.modes[n] for n in names})
+
+    @property
+    def n_frequencies(self) -> int:
+        return sum(len(m.freq_hz) for m in self.modes.values())
+
+
+def read_sensors(path) -> list:
+    """``sensors.csv``: ``sensor,body,s,u,v,w``."""
+    table = read_table(path, ("sensor", "body", "s", "u", "v", "w"))
+    sensors, seen = [], {}
+    for i in range(len(table)):
+        name = table.text(i, "sensor")
+        if name in seen:
+            raise table.error(i, "sensor", f"duplicated sensor id {name!r} (first at row {seen[name]})")
+        seen[name] = table.lines[i]
+        body = table.text(i, "body")
+        rod = _ROD_BODY.match(body)
+        if body == "platform":
+            if table.rows[i]["s"].strip():
+                raise table.error(i, "s", f"sensor {name} is on the platform: s must be empty (give u, v, w)")
+            uvw = tuple(table.number(i, c) for c in "uvw")
+            sensors.append(Sensor(name, body, None, uvw))
+        elif rod:
+            for c in "uvw":
+                if table.rows[i][c].strip():
+                    raise table.error(i, c, f"sensor {name} is on rod {body}: u, v, w must be empty (give s)")
+            s = table.number(i, "s")
+            if not 0.0 <= s <= 1.0:
+                raise table.error(i, "s", f"sensor {name}: s must lie in [0, 1], got {s!r}")
+            sensors.append(Sensor(name, body, s, None))
+        else:
+            raise table.error(i, "body", f"sensor {name} on unknown body {body!r}; expected 'platform' or "
+                              f"limb<1-4>.<{'|'.join(ROD_NAMES)}>")
+    return sensors
+
+
+def read_modes(path, pose_names) -> dict:
+    """``modes.csv``: ``pose,mode,freq_hz`` -> pose -> (labels, freq_hz)."""
+    table = read_table(path, ("pose", "mode", "freq_hz"))
+    rows: dict = {}
+    seen = {}
+    for i in range(len(table)):
+        pose = table.text(i, "pose")
+        if pose not in pose_names:
+            raise table.error(i, "pose", f"mode of unknown pose {pose!r} (not in poses.csv)")
+        label = table.integer(i, "mode")
+        if label < 1:
+            raise table.error(i, "mode", f"mode labels start at 1, got {label}")
+        if (pose, label) in seen:
+            raise table.error(i, "mode", f"duplicated mode {label} of pose {pose} (first at row {seen[(pose, label)]})")
+        seen[(pose, label)] = table.lines[i]
+        f = table.number(i, "freq_hz")
+        if f <= 0:
+            raise table.error(i, "freq_hz", f"frequency must be positive, got {f!r}")
+        rows.setdefault(pose, []).append((label, f, table.lines[i]))
+    out = {}
+    for pose in pose_names:
+        if pose not in rows:
+            raise DataFormatError(f"pose {pose!r} of poses.csv has no measured modes", path)
+        entries = sorted(rows[pose])
+        labels = np.array([e[0] for e in entries])
+        freqs = np.array([e[1] for e in entries])
+        for k in range(1, len(entries)):
+            if freqs[k] < freqs[k - 1]:
+                raise DataFormatError(f"pose {pose}: mode {labels[k]} ({freqs[k]} Hz) is below mode "
+                                      f"{labels[k - 1]} ({freqs[k - 1]} Hz); labels must ascend in frequency",
+                                      path, entries[k][2], "freq_hz")
+        out[pose] = PoseModes(labels, freqs)
+    return out
+
+
+def read_shapes(path, modes: dict, sensors: list) -> None:
+    """``shapes.csv``: ``pose,mode,sensor,dx,dy,dz``, stored into ``modes[pose].shapes``."""
+    table = read_table(path, ("pose", "mode", "sensor", "dx", "dy", "dz"))
+    index = {s.name: k for k, s in enumerate(sensors)}
+    seen = {}
+    for i in range(len(table)):
+        pose = table.text(i, "pose")
+        if pose not in modes:
+            raise table.error(i, "pose", f"shape of unknown pose {pose!r}")
+        label = table.integer(i, "mode")
+        pm = modes[pose]
+        where = np.flatnonzero(pm.labels == label)
+        if where.size == 0:
+            raise table.error(i, "mode", f"shape of unknown mode {label} of pose {pose} (not in modes.csv)")
+        sensor = table.text(i, "sensor")
+        if sensor not in index:
+            raise table.error(i, "sensor", f"unknown sensor {sensor!r} (not in sensors.csv)")
+        key = (pose, label, sensor)
+        if key in seen:
+            raise table.error(i, "sensor", f"duplicated shape value for pose {pose}, mode {label}, sensor {sensor} "
+                              f"(first at row {seen[key]})")
+        seen[key] = table.lines[i]
+        if pm.shapes is None:
+            pm.shapes = np.full((len(pm.labels), len(sensors), 3), np.nan)
+        pm.shapes[where[0], index[sensor]] = [table.number(i, c) for c in ("dx", "dy", "dz")]
+    for pose, pm in modes.items():
+        if pm.shapes is None:
+            continue
+        for k, label in enumerate(pm.labels):
+            if np.all(np.isnan(pm.shapes[k])):
+                continue  # no shape measured for this mode
+            if np.allclose(np.nan_to_num(pm.shapes[k]), 0.0):
+                raise DataFormatError(f"pose {pose}, mode {label}: the shape is zero at every sensor", path)
+
+
+def read_measured(folder, parameters=None) -> MeasuredData:
+    """Read and validate a measured-data folder.
+
+    Parameters
+    ----------
+    folder : str or Path
+    parameters : Parameters, optional
+        Geometry for the reachability check of every pose.
+    """
+    folder = Path(folder)
+    if not folder.is_dir():
+        raise DataFormatError("not a folder", folder)
+    poses = read_poses(folder / "poses.csv", parameters)
+    sensors = read_sensors(folder / "sensors.csv")
+    modes = read_modes(folder / "modes.csv", [p.name for p in poses])
+    shapes = folder / "shapes.csv"
+    if shapes.exists():
+        if not sensors:
+            raise DataFormatError("shapes given but no sensors in sensors.csv", folder / "sensors.csv")
+        read_shapes(shapes, modes, sensors)
+    return MeasuredData(folder, poses, sensors, modes)

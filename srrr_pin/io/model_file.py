@@ -1,0 +1,52 @@
+"""Model files: parameters, elements per rod, mass matrix and effects as one JSON object."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from ..core.effects import effect_from_dict
+from ..core.model import Model, build_model
+from ..core.parameters import parameters_from_dict
+from ..errors import ModelFileError
+from .tables import read_json
+
+MODEL_FILE_KEYS = ("parameters", "elements_per_rod", "mass", "effects")
+
+
+def model_from_dict(obj: dict, source: str = "model", elements_per_rod: int | None = None,
+                    mass: str | None = None) -> Model:
+    """A model from the JSON object of a model file.
+
+    ``elements_per_rod`` / ``mass``, when given, override the file (the CLI's flags).
+    """
+    if not isinstance(obj, dict):
+        raise ModelFileError(f"{source}: must be a JSON object with keys {list(MODEL_FILE_KEYS)}")
+    unknown = sorted(set(obj) - set(MODEL_FILE_KEYS))
+    if unknown:
+        raise ModelFileError(f"{source}: unknown key(s) {unknown}; allowed: {list(MODEL_FILE_KEYS)}")
+    params = parameters_from_dict(obj.get("parameters", {}), f"{source}: parameters")
+    effects_obj = obj.get("effects", [])
+    if not isinstance(effects_obj, list):
+        raise ModelFileError(f"{source}: effects must be a list")
+    effects = [effect_from_dict(e, f"{source}: effects[{i}]") for i, e in enumerate(effects_obj)]
+    t = elements_per_rod if elements_per_rod is not None else obj.get("elements_per_rod", 10)
+    m = mass if mass is not None else obj.get("mass", "consistent")
+    try:
+        return build_model(params, effects, t, m)
+    except ModelFileError as exc:
+        raise ModelFileError(f"{source}: {exc}") from None
+
+
+def load_model(path, elements_per_rod: int | None = None, mass: str | None = None) -> Model:
+    """Load a model file (``--model FILE.json``)."""
+    path = Path(path)
+    obj = read_json(path, ModelFileError)
+    return model_from_dict(obj, str(path), elements_per_rod, mass)
+
+
+def save_model(model: Model, path) -> Path:
+    """Write ``model`` as a model file."""
+    path = Path(path)
+    path.write_text(json.dumps(model.to_dict(), indent=2) + "\n")
+    return path

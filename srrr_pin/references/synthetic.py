@@ -1,0 +1,119 @@
+"""Synthetic measured data from a truth model the calibration is not told about.
+
+Used by the tests and the demo: frequencies with multiplicative noise, shapes at
+the sensors with noise, an arbitrary scale and sign per mode, an arbitrary basis
+inside repeated pairs, and missing modes.  The truth can be srrr-pin's own model
+or the independent OpenSeesPy model (:mod:`srrr_pin.fe_reference`), so that the
+calibration is also tested on data its own model did not produce.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..core.interpolation import sensor_matrix
+from ..core.modal import compute_modes
+from ..core.model import set_pose
+from ..core.parameters import LIMBS
+from ..correlation.pairing import model_groups
+from ..io.measured import MeasuredData, PoseModes, Sensor
+
+#: A sensor layout like a lab's: three platform points and the middle of every BC and CD rod.
+DEFAULT_SENSORS = (
+    Sensor("p1", "platform", None, (0.25, 0.25, 0.0)),
+    Sensor("p2", "platform", None, (-0.25, 0.25, 0.0)),
+    Sensor("p3", "platform", None, (0.0, -0.25, 0.0)),
+    *(Sensor(f"l{i}{rod.lower()}", f"limb{i}.{rod}", 0.5) for rod in ("BC", "CD") for i in LIMBS),
+)
+
+
+def workspace_poses(base, n: int, seed: int = 0, radius: float = 0.07, z_range=(0.35, 0.40), yaw_deg: float = 3.0,
+                    prefix: str = "S") -> list:
+    """``n`` random reachable poses around ``base``'s feet: o within ``radius`` in x, y, z in ``z_range``."""
+    rng = np.random.default_rng(seed)
+    out = []
+    for k in range(n):
+        x, y = rng.uniform(-radius, radius, 2)
+        z = rng.uniform(*z_range)
+        yaw = rng.uniform(-yaw_deg, yaw_deg) if k % 3 == 0 else 0.0
+        pose = type(base)(f"{prefix}{k + 1:02d}", (float(x), float(y), float(z)), (0.0, 0.0, float(yaw)), base.feet)
+        out.append(pose)
+    return out
+
+
+def _truth_modes(model, pose, sensors, n_modes, source):
+    data = model.createData()
+    set_pose(model, data, pose)
+    f, phi = compute_modes(model, data, n_modes + 2)
+    if source == "srrr":
+        S = sensor_matrix(model, data, sensors)
+        return f[:n_modes], (S @ phi[:, :n_modes]).T.reshape(n_modes, len(sensors), 3)
+    if source != "opensees":
+        raise ValueError(f"unknown truth source {source!r}")
+    from .opensees import reference_modes
+
+    ref = reference_modes(model, data, n_modes, shapes=True)
+    shapes = np.zeros((n_modes, len(sensors), 3))
+    R = data.geometry.rotation
+    for j, s in enumerate(sensors):
+        if s.body == "platform":
+            nodal = ref.shapes[ref.node_tags[("o",)]]  # (modes, 6)
+            arm = R @ np.asarray(s.uvw)
+            shapes[:, j] = nodal[:, :3] + np.cross(nodal[:, 3:], arm)
+        else:
+            nodes = model.rods[(s.limb, s.rod)].nodes_s
+            k = int(np.argmin(np.abs(nodes - s.s)))
+            if abs(nodes[k] - s.s) > 1e-9:
+                raise ValueError(f"OpenSees truth needs sensor {s.name} on a node (s = {s.s})")
+            shapes[:, j] = ref.shapes[ref.node_tags[(s.limb, s.rod, k)]][:, :3]
+    return ref.freq_hz, shapes
+
+
+def synthesize(model, poses, sensors=DEFAULT_SENSORS, n_modes: int = 6, freq_noise: float = 0.003,
+               shape_noise: float = 0.03, missing: float = 0.1, with_shapes: bool = True, seed: int = 0,
+               source: str = "srrr") -> MeasuredData:
+    """Measured data of ``model`` (the truth) at ``poses``.
+
+    Parameters
+    ----------
+    model : Model
+        Truth model (its effects are what calibration should find).
+    poses : list of Pose
+    sensors : sequence of Sensor
+    n_modes : int
+        Modes per pose before dropping missing ones.
+    freq_noise : float
+        Relative standard deviation of the frequencies.
+    shape_noise : float
+        Standard deviation of each shape component relative to the shape's RMS.
+    missing : float
+        Probability that a mode is missing (never the whole pose).
+    with_shapes : bool
+    seed : int
+    source : {'srrr', 'opensees'}
+        The truth's solver.
+    """
+    rng = np.random.default_rng(seed)
+    sensors = list(sensors)
+    modes = {}
+    for pose in poses:
+        f, shapes = _truth_modes(model, pose, sensors, n_modes, source)
+        # an arbitrary basis inside repeated groups
+        for g in model_groups(f, 1e-6):
+            if len(g) > 1:
+                q, _ = np.linalg.qr(rng.normal(size=(len(g), len(g))))
+                shapes[list(g)] = np.einsum("ab,bsc->asc", q, shapes[list(g)])
+        f_meas = f * (1.0 + freq_noise * rng.normal(size=f.size))
+        noisy = []
+        for k in range(n_modes):
+            sh = shapes[k] / np.sqrt(np.mean(shapes[k] ** 2))
+            sh = sh + shape_noise * rng.normal(size=sh.shape)
+            noisy.append(sh * rng.choice([-1.0, 1.0]) * rng.uniform(0.5, 2.0))
+        keep = [k for k in range(n_modes) if rng.uniform() >= missing]
+        if not keep:
+            keep = [0]
+        order = sorted(keep, key=lambda k: f_meas[k])
+        pm = PoseModes(np.arange(1, len(order) + 1), f_meas[order],
+                       np.array([noisy[k] for k in order]) if with_shapes else None)
+        modes[pose.name] = pm
+    return MeasuredData(None, list(poses), sensors, modes)

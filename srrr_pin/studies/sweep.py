@@ -1,0 +1,387 @@
+"""Design sweeps on Dask: many designs (geometry, stiffness, masses) x a workspace grid or a pose file.
+
+``srrr-pin sweep SPEC.json --out DIR [--scheduler ADDRESS]`` runs one task per
+design on dask.distributed: a LocalCluster on this machine by default, the
+cluster of a running scheduler when ``--scheduler tcp://host:8786`` is given
+(its workers need srrr-pin installed), or in this process with ``--serial``.
+
+SPEC.json
+---------
+::
+
+    {
+      "base": {"parameters": {...}, "elements_per_rod": 10, "mass": "consistent", "effects": [...]},
+      "designs": [
+        {"name": "nominal"},
+        {"name": "thin rods", "parameters": {"rod_outer_diameter": 0.06, "rod_inner_diameter": 0.046}},
+        {"name": "soft B", "effects": [{"family": "joint_compliance", "joint": "B", "k": 5.0e4}]}
+      ],
+      "vary": {"L_BC": [0.33, 0.35, 0.37]},
+      "grid": {"pose": "paper1", "z": 0.35, "xy_range": "-0.1:0.1:0.05"},
+      "modes": 6,
+      "solver": "fast",
+      "rod_modes": 0
+    }
+
+* ``base`` (optional): a model-file object (:func:`srrr_pin.model.model_from_dict`);
+  default the stated parameters at t = 10.
+* ``designs`` (optional, default one design ``"base"``): each a ``name`` (unique) and
+  overrides in the model-file format: ``parameters`` (merged into the base's, key
+  by key), ``effects`` (added to the base's), ``elements_per_rod``, ``mass``.
+* ``vary`` (optional): parameter name -> list of values; every design is combined
+  with every combination (cartesian product), named ``"<design> name=value ..."``.
+* the poses: either ``grid`` (``pose`` ``paper1``/``paper2``, optional ``z`` and
+  ``xy_range`` as in ``srrr-pin map``; the feet stay where the named pose of each
+  design's geometry put them) or ``poses`` (a pose file, conventions.md columns,
+  relative to SPEC.json; the same feet for every design).
+* ``modes`` (default 6), ``solver`` (``fast``, default, or ``exact``), ``rod_modes``
+  (fast path, default :data:`srrr_pin.fastpath.DEFAULT_ROD_MODES`).
+
+Unknown keys, duplicated names, a bad grid are errors before anything runs.  A
+design that fails (an invalid parameter, a pose out of reach for its geometry,
+a fast path that does not apply) is reported with its overrides and its error;
+the other designs' results are kept.
+
+Output: ``DIR/results.csv`` (``design,pose,x,y,z,f1_hz,...``, designs in spec order,
+poses in grid order) and ``DIR/designs.json`` (per design: name, overrides, status
+``ok``/``failed``, error, seconds).  Each design's result depends only on the
+design (a task is one design, solved the same way as in a serial run), so the
+results do not depend on the scheduler, the workers or the order of completion.
+"""
+
+from __future__ import annotations
+
+import csv
+import itertools
+import json
+import math
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import SrrrPinError
+from ..io.tables import read_json
+
+SPEC_KEYS = ("base", "designs", "vary", "grid", "poses", "modes", "solver", "rod_modes")
+DESIGN_KEYS = ("name", "parameters", "effects", "elements_per_rod", "mass")
+GRID_KEYS = ("pose", "z", "xy_range")
+
+
+class SweepSpecError(SrrrPinError):
+    """A bad sweep specification (unknown key, duplicated design name, bad grid)."""
+
+
+@dataclass(frozen=True)
+class Design:
+    """One design of a sweep: its name, the model-file object it resolves to, and its overrides."""
+
+    name: str
+    model: dict
+    overrides: dict
+
+
+def _model_dict(base: dict, design: dict) -> dict:
+    out = {k: v for k, v in base.items()}
+    params = dict(base.get("parameters", {}))
+    params.update(design.get("parameters", {}))
+    if params:
+        out["parameters"] = params
+    effects = list(base.get("effects", [])) + list(design.get("effects", []))
+    if effects:
+        out["effects"] = effects
+    for key in ("elements_per_rod", "mass"):
+        if key in design:
+            out[key] = design[key]
+    return out
+
+
+def load_spec(path) -> dict:
+    """Read SPEC.json (``poses`` made relative to its folder)."""
+    path = Path(path)
+    spec = read_json(path, SweepSpecError)
+    if isinstance(spec, dict) and isinstance(spec.get("poses"), str):
+        spec["poses"] = str((path.parent / spec["poses"]).resolve())
+    return spec
+
+
+def expand(spec: dict, source: str = "spec") -> tuple:
+    """Check a spec and expand it: (designs, settings).
+
+    Returns
+    -------
+    designs : list of Design
+    settings : dict
+        ``grid`` or ``poses``, ``modes``, ``solver``, ``rod_modes``.
+
+    Raises
+    ------
+    SweepSpecError
+        Unknown or missing keys, duplicated names, a bad grid or option.
+    """
+    from .fastpath import DEFAULT_ROD_MODES
+    from .workspace import DEFAULT_XY_RANGE, parse_range
+
+    if not isinstance(spec, dict):
+        raise SweepSpecError(f"{source}: must be a JSON object with keys {list(SPEC_KEYS)}")
+    unknown = sorted(set(spec) - set(SPEC_KEYS))
+    if unknown:
+        raise SweepSpecError(f"{source}: unknown key(s) {unknown}; allowed: {list(SPEC_KEYS)}")
+    base = spec.get("base", {})
+    if not isinstance(base, dict):
+        raise SweepSpecError(f"{source}: base must be a model-file object")
+    raw = spec.get("designs", [{"name": "base"}])
+    if not isinstance(raw, list) or not raw:
+        raise SweepSpecError(f"{source}: designs must be a non-empty list")
+    designs = []
+    for i, d in enumerate(raw):
+        where = f"{source}: designs[{i}]"
+        if not isinstance(d, dict):
+            raise SweepSpecError(f"{where}: must be an object with keys {list(DESIGN_KEYS)}")
+        bad = sorted(set(d) - set(DESIGN_KEYS))
+        if bad:
+            raise SweepSpecError(f"{where}: unknown key(s) {bad}; allowed: {list(DESIGN_KEYS)}")
+        if not isinstance(d.get("name"), str) or not d["name"]:
+            raise SweepSpecError(f"{where}: needs a name (a non-empty string)")
+        if not isinstance(d.get("parameters", {}), dict) or not isinstance(d.get("effects", []), list):
+            raise SweepSpecError(f"{where}: parameters must be an object and effects a list")
+        designs.append(d)
+    vary = spec.get("vary", {})
+    if not isinstance(vary, dict) or any(not isinstance(v, list) or not v for v in vary.values()):
+        raise SweepSpecError(f"{source}: vary must map parameter names to non-empty lists of values")
+    out = []
+    combos = list(itertools.product(*vary.values())) if vary else [()]
+    for d in designs:
+        for combo in combos:
+            over = {k: v for k, v in d.items() if k != "name"}
+            name = d["name"]
+            if combo:
+                over["parameters"] = {**over.get("parameters", {}), **dict(zip(vary, combo))}
+                name += " " + " ".join(f"{k}={v}" for k, v in zip(vary, combo))
+            out.append(Design(name, _model_dict(base, over), over))
+    names = [d.name for d in out]
+    dup = sorted({n for n in names if names.count(n) > 1})
+    if dup:
+        raise SweepSpecError(f"{source}: duplicated design name(s) {dup}")
+    settings = {}
+    if ("grid" in spec) == ("poses" in spec):
+        raise SweepSpecError(f"{source}: give either grid or poses")
+    if "grid" in spec:
+        g = spec["grid"]
+        if not isinstance(g, dict):
+            raise SweepSpecError(f"{source}: grid must be an object with keys {list(GRID_KEYS)}")
+        bad = sorted(set(g) - set(GRID_KEYS))
+        if bad:
+            raise SweepSpecError(f"{source}: grid: unknown key(s) {bad}; allowed: {list(GRID_KEYS)}")
+        if g.get("pose") not in ("paper1", "paper2"):
+            raise SweepSpecError(f"{source}: grid.pose must be 'paper1' or 'paper2', got {g.get('pose')!r}")
+        z = g.get("z")
+        if z is not None and (isinstance(z, bool) or not isinstance(z, (int, float)) or not math.isfinite(z)):
+            raise SweepSpecError(f"{source}: grid.z must be a finite number (m), got {z!r}")
+        try:
+            parse_range(g.get("xy_range", DEFAULT_XY_RANGE), "grid.xy_range")
+        except SrrrPinError as exc:
+            raise SweepSpecError(f"{source}: {exc}") from None
+        settings["grid"] = {"pose": g["pose"], "z": z, "xy_range": g.get("xy_range", DEFAULT_XY_RANGE)}
+    else:
+        if not isinstance(spec["poses"], str):
+            raise SweepSpecError(f"{source}: poses must be the path of a pose file")
+        settings["poses"] = spec["poses"]
+    modes = spec.get("modes", 6)
+    if isinstance(modes, bool) or not isinstance(modes, int) or modes < 1:
+        raise SweepSpecError(f"{source}: modes must be an integer >= 1, got {modes!r}")
+    solver = spec.get("solver", "fast")
+    if solver not in ("fast", "exact"):
+        raise SweepSpecError(f"{source}: solver must be 'fast' or 'exact', got {solver!r}")
+    rod_modes = spec.get("rod_modes", DEFAULT_ROD_MODES)
+    if isinstance(rod_modes, bool) or not isinstance(rod_modes, int) or rod_modes < 0:
+        raise SweepSpecError(f"{source}: rod_modes must be an integer >= 0, got {rod_modes!r}")
+    settings.update(modes=modes, solver=solver, rod_modes=rod_modes)
+    return out, settings
+
+
+def warm_up() -> str:
+    """Import what a task needs (run once on every worker before the designs are timed)."""
+    import os
+
+    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+    from ..core import model  # noqa: F401
+    from . import fastpath, workspace  # noqa: F401
+
+    return "ready"
+
+
+def run_design(design: Design, settings: dict) -> dict:
+    """Solve one design over the sweep's poses (a Dask task; also the serial path).
+
+    Returns
+    -------
+    dict
+        ``name``, ``status`` (``'ok'``/``'failed'``), ``error`` (str or None),
+        ``poses`` (names), ``positions`` (m, shape (p, 3)), ``freq_hz`` (p, modes),
+        ``seconds``.  Never raises for a bad design: its error is returned.
+    """
+    import os
+
+    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+    from ..core.kinematics import named_pose
+    from ..core.modal import compute_modes
+    from ..core.model import set_pose
+    from ..io.model_file import model_from_dict
+    from ..io.poses import read_poses
+    from .fastpath import FastSolver
+    from .workspace import DEFAULT_Z, check_reachable, grid_poses, parse_range, serpentine
+
+    t0 = time.perf_counter()
+    out = dict(name=design.name, status="ok", error=None, poses=[], positions=np.zeros((0, 3)),
+               freq_hz=np.zeros((0, settings["modes"])), seconds=0.0)
+    try:
+        model = model_from_dict(design.model, f"design {design.name!r}")
+        if "grid" in settings:
+            g = settings["grid"]
+            xs = parse_range(g["xy_range"], "grid.xy_range")
+            z = DEFAULT_Z[g["pose"]] if g["z"] is None else g["z"]
+            poses = grid_poses(named_pose(g["pose"], model.parameters), xs, xs, z)
+            order = serpentine(len(xs), len(xs))
+        else:
+            poses = read_poses(settings["poses"], model.parameters, check_reach=False)
+            order = np.arange(len(poses))
+        check_reachable(poses, model.parameters)
+        n = settings["modes"]
+        if n > model.n_dof:
+            raise SweepSpecError(f"modes = {n} is more than the model's {model.n_dof} coordinates")
+        ordered = [poses[i] for i in order]
+        if settings["solver"] == "fast":
+            values = FastSolver(model, n, settings["rod_modes"]).frequencies(ordered)
+        else:
+            data = model.createData()
+            values = np.empty((len(ordered), n))
+            for i, pose in enumerate(ordered):
+                set_pose(model, data, pose)
+                values[i] = compute_modes(model, data, n)[0]
+        freq = np.empty_like(values)
+        freq[order] = values
+        out.update(poses=[p.name for p in poses], positions=np.array([p.position for p in poses]), freq_hz=freq)
+    except Exception as exc:  # noqa: BLE001 - a failing design must not lose the others' results
+        out.update(status="failed", error=f"{type(exc).__name__}: {exc}")
+    out["seconds"] = time.perf_counter() - t0
+    return out
+
+
+@dataclass
+class SweepResult:
+    """Results of a sweep, designs in spec order.
+
+    Attributes
+    ----------
+    designs : list of Design
+    results : list of dict
+        :func:`run_design` output per design.
+    scheduler : str
+        ``'serial'``, ``'local:<workers>'`` or the scheduler address.
+    seconds : float
+        Wall time of the designs (the start of a LocalCluster and the workers' first
+        imports excluded).
+    """
+
+    designs: list
+    results: list
+    scheduler: str
+    seconds: float
+
+    @property
+    def failed(self) -> list:
+        return [r for r in self.results if r["status"] != "ok"]
+
+
+def run_sweep(spec: dict, scheduler: str | None = None, workers: int = 2, processes: bool = True,
+              progress: bool = False, client=None, source: str = "spec") -> SweepResult:
+    """Run a sweep: serially (``scheduler='serial'``), on a LocalCluster (default) or a scheduler's cluster.
+
+    Parameters
+    ----------
+    spec : dict
+        The SPEC.json object (:func:`load_spec`).
+    scheduler : str, optional
+        ``'serial'``, or the address of a running dask scheduler; default a new
+        LocalCluster of ``workers`` workers (one thread each).
+    workers : int
+    processes : bool
+        LocalCluster workers as processes (default) or threads in this process.
+    progress : bool
+        A tqdm bar over the designs (stderr).
+    client : dask.distributed.Client, optional
+        Use this client instead (its cluster is left running).
+    source : str
+        Names the spec in errors (e.g. its path).
+    """
+    designs, settings = expand(spec, source)
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(designs), desc="designs", unit="design", file=sys.stderr)
+    results: dict = {}
+    if scheduler == "serial" and client is None:
+        t0 = time.perf_counter()
+        for d in designs:
+            results[d.name] = run_design(d, settings)
+            if bar is not None:
+                bar.update(1)
+        label = "serial"
+    else:
+        from dask.distributed import Client, LocalCluster, as_completed
+
+        cluster, own_client = None, client is None
+        if client is not None:
+            label = "client"
+        elif scheduler is None:
+            cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=processes,
+                                   dashboard_address=":0", silence_logs=40)
+            client = Client(cluster)
+            label = f"local:{workers}"
+        else:
+            client = Client(scheduler)
+            label = scheduler
+        try:
+            client.run(warm_up)  # imports on every worker, so that the sweep's time is the designs'
+            t0 = time.perf_counter()
+            futures = [client.submit(run_design, d, settings, key=f"srrr-design-{i}", pure=False)
+                       for i, d in enumerate(designs)]
+            for future in as_completed(futures):
+                r = future.result()
+                results[r["name"]] = r
+                if bar is not None:
+                    bar.update(1)
+        finally:
+            if own_client:
+                client.close()
+            if cluster is not None:
+                cluster.close()
+    seconds = time.perf_counter() - t0
+    if bar is not None:
+        bar.close()
+    return SweepResult(designs, [results[d.name] for d in designs], label, seconds)
+
+
+def write_results(out_dir, result: SweepResult) -> list:
+    """``results.csv`` and ``designs.json`` in ``out_dir``: the paths written."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    n = max((r["freq_hz"].shape[1] for r in result.results), default=0)
+    csv_path = out / "results.csv"
+    with csv_path.open("w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["design", "pose", "x", "y", "z", *(f"f{k + 1}_hz" for k in range(n))])
+        for r in result.results:
+            for name, pos, f in zip(r["poses"], r["positions"], r["freq_hz"]):
+                w.writerow([r["name"], name, *(repr(float(v)) for v in pos), *(repr(float(v)) for v in f)])
+    json_path = out / "designs.json"
+    summary = [dict(name=d.name, overrides=d.overrides, model=d.model, status=r["status"], error=r["error"],
+                    poses=len(r["poses"]), seconds=round(r["seconds"], 4))
+               for d, r in zip(result.designs, result.results)]
+    json_path.write_text(json.dumps({"scheduler": result.scheduler, "seconds": round(result.seconds, 4),
+                                     "designs": summary}, indent=2) + "\n")
+    return [csv_path, json_path]

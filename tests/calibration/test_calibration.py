@@ -1,0 +1,134 @@
+"""Calibration on synthetic data from truth models the pipeline is not told about.
+
+Each case: a truth model (srrr-pin's own, or the independent OpenSeesPy model),
+measured data with 0.3 % frequency noise, 3 % shape noise, missing modes and
+repeated modes (symmetric poses), the calibration run blind over every family,
+then checks of the selected families, the identified values (within what the
+noise allows) and the error at poses the calibration never saw.
+"""
+
+import numpy as np
+import pytest
+
+from srrr_pin import (
+    FootCompliance,
+    JointCompliance,
+    JointMass,
+    Material,
+    Payload,
+    RodStiffness,
+    build_model,
+    named_pose,
+)
+from srrr_pin.calibration import calibrate, result_model, selected_effects_json
+from srrr_pin.core.modal import natural_frequencies
+from srrr_pin.correlation.pairing import pair_modes
+from srrr_pin.references.synthetic import synthesize, workspace_poses
+
+P1, P2 = named_pose("paper1"), named_pose("paper2")
+# random poses around paper1's and paper2's feet, and two symmetric ones (repeated modes)
+TRAIN = (workspace_poses(P1, 5, seed=11, prefix="A") + workspace_poses(P2, 4, seed=12, prefix="B")
+         + [P1.moved((0.0, 0.0, 0.37), "sym1"), P2.moved((0.0, 0.0, 0.39), "sym2")])
+HELD = workspace_poses(P1, 2, seed=21, prefix="H") + workspace_poses(P2, 1, seed=22, prefix="K")
+
+CASES = {
+    # name: (truth effects, truth solver, expected families, {(family, key): (truth, rel tolerance)})
+    "none": ((), "srrr", [], {}),
+    "joint_compliance_opensees": ((JointCompliance("B", 8.0e4),), "opensees", ["joint_compliance"],
+                                  {("joint_compliance", "k"): (8.0e4, 0.03)}),
+    "joint_mass": ((JointMass("C", 0.7, 1.0e-3),), "srrr", ["joint_mass"], {("joint_mass", "m"): (0.7, 0.03)}),
+    "foot_compliance_opensees": ((FootCompliance(1.5e7, 4.0e6),), "opensees", ["foot_compliance"],
+                                 {("foot_compliance", "k_n"): (1.5e7, 0.03),
+                                  ("foot_compliance", "k_t"): (4.0e6, 0.03)}),
+    "payload": ((Payload(2.5, (0.06, -0.03, 0.12)),), "srrr", ["payload"], {("payload", "m"): (2.5, 0.03)}),
+    "rod_stiffness_local": ((RodStiffness("BC", 0.5, limb=3),), "srrr", ["rod_stiffness"],
+                            {("rod_stiffness", "factor"): (0.5, 0.03)}),
+    "material": ((Material(0.9, 1.05),), "srrr", ["material"],
+                 {("material", "E_factor"): (0.9, 0.01), ("material", "density_factor"): (1.05, 0.01)}),
+    "two_effects": ((JointCompliance("B", 8.0e4), JointMass("C", 0.7, 1.0e-3)), "srrr",
+                    ["joint_compliance", "joint_mass"],
+                    {("joint_compliance", "k"): (8.0e4, 0.03), ("joint_mass", "m"): (0.7, 0.03)}),
+}
+
+
+def _heldout_error(model, truth_model) -> float:
+    errs = []
+    for pose in HELD:
+        f_true = natural_frequencies(truth_model, pose, 6)
+        f = natural_frequencies(model, pose, 10)
+        pr = pair_modes(f_true, f)
+        errs.extend(f[list(pr.index)] / f_true - 1)
+    return float(100 * np.sqrt(np.mean(np.square(errs))))
+
+
+@pytest.mark.parametrize("name", list(CASES))
+def test_calibration_finds_the_undeclared_effect(name):
+    effects, source, families, values = CASES[name]
+    truth = build_model(effects=effects, elements_per_rod=4)
+    data = synthesize(truth, TRAIN, seed=5, source=source)
+    result = calibrate(data, progress=False, workers=1)
+
+    # the selected families, and "no effect needed" for a nominal robot
+    assert sorted(result.selected.spec.families) == sorted(families), result.message
+    if not families:
+        assert result.selected.spec.candidates == () and "no effect needed" in result.message
+
+    # the identified values, within what the noise allows, with a trustworthy uncertainty
+    found = {}
+    for eff in selected_effects_json(result.selected):
+        for key, std in eff["std"].items():
+            found[(eff["family"], key)] = (eff[key], std)
+    for (family, key), (true, tol) in values.items():
+        value, std = found[(family, key)]
+        assert value == pytest.approx(true, rel=tol), (family, key, value, std)
+        assert std < tol * true
+
+    # 0.3 % noise: the selected model leaves about that on the poses left out of the fit
+    assert result.selected.cv.freq_rms_pct < 0.45
+    assert result.selected.cv.mac_mean > 0.995
+    # and predicts poses the calibration never saw (noise-free truth)
+    before = _heldout_error(build_model(elements_per_rod=4), truth)
+    after = _heldout_error(result_model(result), truth)
+    assert after < 0.15
+    if families:
+        assert after < before / 10
+
+    # at the symmetric poses (a truth that keeps the symmetry) two measured modes share one
+    # repeated model pair, compared as a subspace; their split gives the noise level
+    if all(getattr(e, "limb", "all") == "all" for e in effects):
+        groups = [g for pose in ("sym1", "sym2") for g in result.selected.pairing[pose].groups if len(g) > 1]
+        assert groups
+        assert result.noise["repeated_pairs_freq_pct"] == pytest.approx(0.3, rel=0.6)
+
+
+def test_family_blocks_hold_each_family_s_global_candidates_that_fit():
+    from srrr_pin.calibration.candidates import Spec, candidate_library, family_blocks
+
+    library = candidate_library()
+    blocks = {b[0].family: [c.name for c in b] for b in family_blocks(library, Spec())}
+    assert blocks == {
+        "joint_compliance": [f"joint_compliance {j} (all limbs)" for j in "ABC"],
+        "joint_mass": [f"joint_mass {j} (all limbs)" for j in "ABC"],
+        "rod_stiffness": [f"rod_stiffness {r} (all limbs)" for r in ("AB", "BC", "CD")],
+    }
+    # a spring already at B of limb 2 leaves A and C in the block
+    b_limb2 = next(c for c in library if c.name == "joint_compliance B (limb 2)")
+    blocks = {b[0].family: [c.name for c in b] for b in family_blocks(library, Spec((b_limb2,)))}
+    assert blocks["joint_compliance"] == ["joint_compliance A (all limbs)", "joint_compliance C (all limbs)"]
+
+
+def test_cross_validation_step_keeps_undetermined_parameters_and_bounds():
+    from srrr_pin.calibration.identification import bounded_gauss_newton_step
+
+    rng = np.random.default_rng(0)
+    J = rng.normal(size=(30, 3))
+    J[:, 2] *= 1e-9  # a parameter the data do not see (an inertia at its bound)
+    s_true = np.array([0.3, -0.2, 0.0])
+    r = -J @ s_true + 1e-6 * rng.normal(size=30)  # noise: what moves an undamped step along that direction
+    s = bounded_gauss_newton_step(J, r, np.full(3, -5.0), np.full(3, 5.0))
+    assert s[:2] == pytest.approx(s_true[:2], abs=1e-5)
+    assert abs(s[2]) < 1e-3  # a plain least-squares step goes anywhere along this direction
+    # a bound that cuts the step is respected, the rest refits
+    s = bounded_gauss_newton_step(J, r, np.array([-5.0, -0.1, -5.0]), np.full(3, 5.0))
+    assert s[1] == pytest.approx(-0.1) and np.all(s >= np.array([-5.0, -0.1, -5.0]) - 1e-12)
+

@@ -1,0 +1,70 @@
+"""Calibration on data we did not make: the example lab folder and the paper's Ansys column.
+
+Regression tests with honest limits: the example data's effects are not told to
+us; the limits are what the calibration achieves on them (see README).
+"""
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from srrr_pin.cli import main
+
+DATA = Path(__file__).resolve().parents[2] / "srrr_pin" / "data"
+
+
+def _validate(capsys, model, poses, modes):
+    capsys.readouterr()  # drop what calibrate printed before
+    assert main(["validate", "--model", str(model), "--poses", str(poses), "--modes", str(modes)]) == 0
+    out = capsys.readouterr().out
+    rms = {line.split()[0]: float(line.split("RMS")[1].split("%")[0]) for line in out.splitlines()
+           if line.split() and line.split()[0] in ("nominal", "model")}
+    return rms["nominal"], rms["model"]
+
+
+def test_example_lab_calibrates_and_predicts_its_heldout_poses(tmp_path, capsys):
+    out = tmp_path / "lab"
+    assert main(["calibrate", str(DATA / "example_lab" / "train"), "--out", str(out), "--quiet",
+                 "--workers", "1"]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    for name in ("model.json", "summary.json", "report.md", "report.html", "freq_error.png", "mac_before.png",
+                 "mac_after.png", "candidates.png", "parameters.png"):
+        assert (out / name).exists(), name
+    assert summary["families"] and summary["selected"]
+    assert summary["before"]["freq_rms_pct"] > 60.0  # the nominal model is far off
+    # springs in all three joints and masses at B and C explain it, near the noise (seen: 0.35 %)
+    assert set(summary["families"]) == {"joint_compliance", "joint_mass"}
+    assert summary["cross_validation"]["after"]["freq_rms_pct"] < 0.6
+    assert summary["explained"]
+    assert summary["noise"]["repeated_pairs_freq_pct"] == pytest.approx(0.25, abs=0.15)
+    assert {"name", "n_params", "cv_freq_rms_pct", "cv_score"} <= set(summary["candidates"][0])
+    # unseen poses, against the true frequencies made by someone else
+    before, after = _validate(capsys, out / "model.json", DATA / "example_lab" / "heldout" / "poses.csv",
+                              DATA / "example_lab" / "truth_heldout.csv")
+    assert before > 60.0
+    assert after < 0.15  # seen: 0.034 %
+
+
+def test_the_paper_as_measured_data(tmp_path, capsys):
+    out = tmp_path / "paper"
+    assert main(["calibrate", str(DATA / "paper_ansys"), "--out", str(out), "--quiet", "--workers", "1"]) == 0
+    s = json.loads((out / "summary.json").read_text())
+    assert s["before"]["freq_rms_pct"] == pytest.approx(19.2, abs=0.2)  # stated parameters vs Ansys
+    assert not s["shapes"] and s["n_frequencies"] == 12
+    # each pose predicted from the other: what the 12 numbers support
+    assert s["cross_validation"]["after"]["freq_rms_pct"] < 1.0
+    assert sum(len(e["std"]) for e in s["selected"]) <= 4  # few parameters from 12 numbers
+    assert s["selected"][0]["family"] in ("joint_mass", "material", "payload")
+    assert np.isfinite(s["bic"]["after"]) and s["bic"]["after"] < s["bic"]["before"]
+
+
+def test_calibrate_rejects_bad_input(tmp_path, capsys):
+    assert main(["calibrate", str(tmp_path / "nothing"), "--out", str(tmp_path / "o")]) == 2
+    assert "not a folder" in capsys.readouterr().err
+    assert main(["calibrate", str(DATA / "paper_ansys"), "--out", str(tmp_path / "o"),
+                 "--families", "gravity"]) == 2
+    assert "unknown effect family ['gravity']" in capsys.readouterr().err
+    assert main(["calibrate", str(DATA / "paper_ansys"), "--out", str(tmp_path / "o"), "--workers", "0"]) == 2
+    assert "--workers must be >= 1, got 0" in capsys.readouterr().err

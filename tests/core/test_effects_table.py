@@ -1,0 +1,59 @@
+"""The family table: one place that the model files, the model, calibration and the docs read."""
+
+from pathlib import Path
+
+import pytest
+
+from srrr_pin import ModelFileError
+from srrr_pin.calibration.candidates import candidate_library, strength_path, weak_effects
+from srrr_pin.core.effects import FAMILIES, FAMILY_TABLE, effect_from_dict, family_table_markdown
+
+DOCS = Path(__file__).resolve().parents[2] / "docs" / "effects.md"
+
+
+def test_docs_show_the_table_as_the_code_holds_it():
+    assert family_table_markdown() in DOCS.read_text()
+
+
+def test_every_family_of_the_table_has_candidates_with_its_bounds():
+    library = candidate_library()
+    assert [f.name for f in FAMILY_TABLE] == list(FAMILIES)
+    for family in FAMILY_TABLE:
+        cands = [c for c in library if c.family == family.name]
+        assert cands and all(c.params == family.strengths for c in cands)
+        for c in cands:  # the template is the record at the start values
+            assert [getattr(c.template, p.key) if p.index is None else getattr(c.template, p.key)[p.index]
+                    for p in c.params] == [p.start for p in c.params]
+        for p in family.strengths:
+            assert p.lower < p.start < p.upper or (not p.log and p.lower <= p.start <= p.upper)
+            assert p.lower <= p.neutral <= p.upper
+
+
+def test_the_site_counts_follow_the_spec():
+    counts = {f: sum(c.family == f for c in candidate_library([f])) for f in FAMILIES}
+    # per joint A, B, C: all limbs + each of 4; per foot: all + 4; per rod AB, BC, CD: all + 4; robot: 1
+    assert counts == {"joint_compliance": 15, "joint_mass": 15, "foot_compliance": 5, "payload": 1,
+                      "rod_stiffness": 15, "material": 1}
+
+
+def test_strength_paths_start_where_the_effect_vanishes():
+    for c in candidate_library():
+        path = strength_path(c.params, 7)
+        for i, p in enumerate(c.params):
+            if p.sign < 0:  # a spring softens from its stiff bound
+                assert path[0, i] < p.to_z(p.neutral) and path[-1, i] > p.to_z(p.lower)
+            elif p.sign > 0:  # a mass grows from its light bound
+                assert path[0, i] > p.to_z(p.neutral) and path[-1, i] < p.to_z(p.upper)
+
+
+def test_weak_effects_cover_every_free_site_once():
+    weak = weak_effects((), list(FAMILIES))
+    # springs and masses at 3 joints of 4 limbs, 4 feet, 1 payload; rods and material add no record
+    assert len(weak) == 12 + 12 + 4 + 1
+    taken = (effect_from_dict({"family": "joint_compliance", "joint": "B", "limb": 2, "k": 1e5}),)
+    assert len(weak_effects(taken, ["joint_compliance"])) == 11
+
+
+def test_the_schema_is_the_table_s():
+    with pytest.raises(ModelFileError, match="unknown key"):
+        effect_from_dict({"family": "payload", "m": 1.0, "offset": [0, 0, 0], "k": 3})

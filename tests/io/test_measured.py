@@ -1,0 +1,84 @@
+"""The measured-data reader: strict, with errors naming file, row and column."""
+
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from srrr_pin import DataFormatError
+from srrr_pin.io.measured import read_measured
+
+EXAMPLE = Path(__file__).resolve().parents[2] / "srrr_pin" / "data" / "example_lab" / "train"
+
+
+@pytest.fixture()
+def folder(tmp_path):
+    dst = tmp_path / "data"
+    shutil.copytree(EXAMPLE, dst)
+    return dst
+
+
+def test_reads_the_example_lab_data():
+    data = read_measured(EXAMPLE)
+    assert len(data.poses) == 11 and len(data.sensors) == 11
+    assert data.n_frequencies == 64
+    pm = data.modes["E01"]
+    assert list(pm.labels) == [1, 2, 3, 4, 5, 6] and pm.freq_hz[0] == pytest.approx(30.8204)
+    assert pm.shapes.shape == (6, 11, 3)
+    assert pm.shapes[0, 0] == pytest.approx([-0.001213, 0.821495, -0.070912])
+    assert not np.isnan(pm.shapes).any()
+    s = {x.name: x for x in data.sensors}
+    assert s["p1"].uvw == (0.25, 0.25, 0.0) and s["l3cd"].limb == 3 and s["l3cd"].rod == "CD" and s["l3cd"].s == 0.5
+
+
+def _edit(path, old, new):
+    text = path.read_text()
+    assert old in text, old
+    path.write_text(text.replace(old, new, 1))
+
+
+@pytest.mark.parametrize("file, old, new, message", [
+    ("modes.csv", "E01,1,30.8204", "E01,1,nan", r"modes.csv, row 2, column 'freq_hz': not a finite number"),
+    ("modes.csv", "E01,2,47.4709", "E01,1,47.4709", r"modes.csv, row 3, column 'mode': duplicated mode 1 of pose E01"),
+    ("modes.csv", "E01,1,30.8204", "E99,1,30.8204", r"modes.csv, row 2, column 'pose': mode of unknown pose 'E99'"),
+    ("modes.csv", "E01,1,30.8204", "E01,1,-30.8", r"column 'freq_hz': frequency must be positive"),
+    ("modes.csv", "E01,2,47.4709", "E01,2,20.0", r"modes.csv, row 3, column 'freq_hz': pose E01: mode 2 .* below"),
+    ("modes.csv", "pose,mode,freq_hz", "pose,mode,freq", r"modes.csv, row 1, column 'freq_hz': missing column"),
+    ("sensors.csv", "p2,platform", "p1,platform", r"sensors.csv, row 3, column 'sensor': duplicated sensor id 'p1'"),
+    ("sensors.csv", "l1bc,limb1.BC", "l1bc,limb5.BC",
+     r"sensors.csv, row 5, column 'body': sensor l1bc on unknown body"),
+    ("sensors.csv", "l1bc,limb1.BC,0.5", "l1bc,limb1.BC,1.5", r"column 's': sensor l1bc: s must lie in \[0, 1\]"),
+    ("sensors.csv", "l1bc,limb1.BC,0.5,,,", "l1bc,limb1.BC,0.5,0.1,,",
+     r"sensors.csv, row 5, column 'u': sensor l1bc is on rod"),
+    ("sensors.csv", "p1,platform,,0.25", "p1,platform,0.3,0.25", r"row 2, column 's': sensor p1 is on the platform"),
+    ("shapes.csv", "E01,1,p1,", "E01,9,p1,", r"shapes.csv, row 2, column 'mode': shape of unknown mode 9 of pose E01"),
+    ("shapes.csv", "E01,1,p1,", "E01,1,p9,", r"shapes.csv, row 2, column 'sensor': unknown sensor 'p9'"),
+    ("shapes.csv", "E01,1,p2,", "E01,1,p1,", r"shapes.csv, row 3, column 'sensor': duplicated shape value"),
+    ("shapes.csv", "E01,1,p1,-0.001213", "E01,1,p1,inf", r"shapes.csv, row 2, column 'dx': not a finite number"),
+    ("poses.csv", "E01,0.008188", "E02,0.008188", r"poses.csv, row 3, column 'pose': duplicated pose id 'E02'"),
+    ("poses.csv", "E01,0.008188,-0.040978,0.395015", "E01,0.6,-0.040978,0.395015",
+     r"poses.csv, row 2, column 'foot\d_x': pose E01, limb \d: foot out of reach"),
+])
+def test_bad_data_is_a_clear_error(folder, file, old, new, message):
+    _edit(folder / file, old, new)
+    with pytest.raises(DataFormatError, match=message):
+        read_measured(folder)
+
+
+def test_pose_without_modes_and_missing_files(folder):
+    text = (folder / "modes.csv").read_text().splitlines()
+    (folder / "modes.csv").write_text("\n".join(line for line in text if not line.startswith("E14")) + "\n")
+    with pytest.raises(DataFormatError, match="pose 'E14' of poses.csv has no measured modes"):
+        read_measured(folder)
+    (folder / "sensors.csv").unlink()
+    with pytest.raises(DataFormatError, match="sensors.csv: file not found"):
+        read_measured(folder)
+    with pytest.raises(DataFormatError, match="not a folder"):
+        read_measured(folder / "nothing")
+
+
+def test_shapes_are_optional(folder):
+    (folder / "shapes.csv").unlink()
+    data = read_measured(folder)
+    assert not data.has_shapes and data.n_frequencies == 64

@@ -1,0 +1,164 @@
+"""Design sweeps on Dask: same results as the serial run, any order, failures reported without losing the rest."""
+
+import csv
+import json
+import re
+
+import numpy as np
+import pytest
+
+from srrr_pin.cli import main
+from srrr_pin.core.kinematics import named_pose
+from srrr_pin.io.poses import write_poses
+from srrr_pin.studies.sweep import SweepSpecError, expand, run_sweep, write_results
+
+SPEC = {
+    "base": {"elements_per_rod": 3},
+    "designs": [
+        {"name": "nominal"},
+        {"name": "thin rods", "parameters": {"rod_outer_diameter": 0.06, "rod_inner_diameter": 0.046}},
+        {"name": "soft B", "effects": [{"family": "joint_compliance", "joint": "B", "k": 5.0e4}]},
+        {"name": "short CD", "parameters": {"L_CD": 0.2}},  # the grid's corners are out of its reach
+        {"name": "negative E", "parameters": {"E": -1.0}},
+    ],
+    "vary": {"L_BC": [0.34, 0.36]},
+    "grid": {"pose": "paper1", "xy_range": "-0.1:0.1:0.1"},
+    "modes": 4,
+}
+
+
+@pytest.fixture(scope="module")
+def serial():
+    return run_sweep(SPEC, "serial")
+
+
+@pytest.fixture(scope="module")
+def cluster():
+    from dask.distributed import LocalCluster
+
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0",
+                      silence_logs=40) as c:
+        yield c
+
+
+def _by_name(result):
+    return {r["name"]: r for r in result.results}
+
+
+def test_expand_designs_times_vary():
+    designs, settings = expand(SPEC)
+    assert [d.name for d in designs][:3] == ["nominal L_BC=0.34", "nominal L_BC=0.36", "thin rods L_BC=0.34"]
+    assert len(designs) == 10 and settings["solver"] == "fast" and settings["modes"] == 4
+    thin = designs[2]
+    assert thin.model["parameters"] == {"rod_outer_diameter": 0.06, "rod_inner_diameter": 0.046, "L_BC": 0.34}
+    assert thin.model["elements_per_rod"] == 3
+    soft = designs[4]
+    assert soft.model["effects"][0]["k"] == 5.0e4
+
+
+def test_serial_results_and_failures(serial):
+    r = _by_name(serial)
+    ok = [x for x in serial.results if x["status"] == "ok"]
+    assert len(ok) == 6 and all(x["freq_hz"].shape == (9, 4) for x in ok)
+    # physics: thinner rods -> lower f1; a soft joint B -> lower f1; longer BC -> lower f1
+    f1 = {name: x["freq_hz"][4, 0] for name, x in r.items() if x["status"] == "ok"}  # the centre pose
+    assert f1["thin rods L_BC=0.34"] < f1["nominal L_BC=0.34"]
+    assert f1["soft B L_BC=0.34"] < f1["nominal L_BC=0.34"]
+    assert f1["nominal L_BC=0.36"] < f1["nominal L_BC=0.34"]
+    assert 41.0 < f1["nominal L_BC=0.36"] < 43.5
+    short = r["short CD L_BC=0.34"]
+    assert short["status"] == "failed" and re.search(r"unreachable: pose x-0.1000_y-0.1000, limb 1: foot out of "
+                                                     r"reach.*6 of 9 grid points", short["error"])
+    assert r["negative E L_BC=0.36"]["status"] == "failed"
+    assert "parameter E must be positive" in r["negative E L_BC=0.36"]["error"]
+
+
+def test_local_cluster_gives_the_serial_results_in_any_order(serial, cluster):
+    shuffled = dict(SPEC, designs=SPEC["designs"][::-1])
+    on_cluster = run_sweep(shuffled, cluster.scheduler_address)
+    assert on_cluster.scheduler == cluster.scheduler_address
+    a, b = _by_name(serial), _by_name(on_cluster)
+    assert set(a) == set(b)
+    for name in a:
+        assert a[name]["status"] == b[name]["status"] and a[name]["error"] == b[name]["error"]
+        assert a[name]["poses"] == b[name]["poses"]
+        assert np.array_equal(a[name]["freq_hz"], b[name]["freq_hz"])
+    # results keep the spec's design order whatever the order of completion
+    assert [r["name"] for r in on_cluster.results] == [d.name for d in on_cluster.designs]
+
+
+def test_results_files(tmp_path, serial):
+    csv_path, json_path = write_results(tmp_path, serial)
+    rows = list(csv.DictReader(csv_path.open()))
+    assert len(rows) == 6 * 9 and rows[0]["design"] == "nominal L_BC=0.34" and "f4_hz" in rows[0]
+    summary = json.loads(json_path.read_text())
+    failed = [d for d in summary["designs"] if d["status"] == "failed"]
+    assert {d["name"] for d in failed} == {"short CD L_BC=0.34", "short CD L_BC=0.36", "negative E L_BC=0.34",
+                                           "negative E L_BC=0.36"}
+    assert failed[0]["overrides"]["parameters"]["L_CD"] == 0.2  # reported with its parameters
+
+
+def test_pose_file_sweep_exact_equals_fast(tmp_path):
+    poses = tmp_path / "poses.csv"
+    p1 = named_pose("paper1")
+    write_poses(poses, [p1, p1.moved((0.03, -0.02, 0.37), "shifted")])
+    spec = {"base": {"elements_per_rod": 3}, "designs": [{"name": "a"}, {"name": "b", "parameters": {"E": 7.0e10}}],
+            "poses": str(poses)}
+    fast = run_sweep(spec, "serial")
+    exact = run_sweep(dict(spec, solver="exact"), "serial")
+    for f, e in zip(fast.results, exact.results):
+        assert f["poses"] == ["paper1", "shifted"]
+        assert np.abs(f["freq_hz"] / e["freq_hz"] - 1).max() < 5e-4
+
+
+def test_sweep_command(tmp_path, capsys):
+    spec = tmp_path / "spec.json"
+    spec.write_text(json.dumps({"base": {"elements_per_rod": 2}, "designs": [{"name": "n"}, {"name": "far",
+                                "parameters": {"L_CD": 0.2}}], "grid": {"pose": "paper2", "xy_range": "0:0.1:0.1"}}))
+    code = main(["sweep", str(spec), "--out", str(tmp_path / "o"), "--serial"])
+    out = capsys.readouterr()
+    assert code == 1  # one design failed, the other's results are written
+    assert "design 'far' failed: WorkspaceError" in out.err and re.search(r"^n +ok +4 ", out.out, re.M)
+    assert len(list(csv.DictReader((tmp_path / "o" / "results.csv").open()))) == 4
+
+
+@pytest.mark.parametrize("spec, message", [
+    ({"grid": {"pose": "paper1"}, "typo": 1}, r"unknown key\(s\) \['typo'\]"),
+    ({"grid": {"pose": "paper1"}, "designs": [{"name": "a", "paramters": {}}]}, r"designs\[0\]: unknown key"),
+    ({"grid": {"pose": "paper1"}, "designs": [{"name": "a"}, {"name": "a"}]}, "duplicated design name"),
+    ({"grid": {"pose": "paper1"}, "designs": [{"parameters": {}}]}, "needs a name"),
+    ({"grid": {"pose": "paper3"}}, "grid.pose must be"),
+    ({"grid": {"pose": "paper1", "xy_range": "0:1:0.3"}}, "grid.xy_range: MAX - MIN"),
+    ({"grid": {"pose": "paper1"}, "poses": "p.csv"}, "either grid or poses"),
+    ({"grid": {"pose": "paper1"}, "solver": "magic"}, "solver must be"),
+    ({"grid": {"pose": "paper1"}, "vary": {"E": []}}, "vary must map"),
+])
+def test_bad_specs(tmp_path, capsys, spec, message):
+    with pytest.raises(SweepSpecError, match=message):
+        expand(spec)
+    path = tmp_path / "spec.json"
+    path.write_text(json.dumps(spec))
+    assert main(["sweep", str(path), "--out", str(tmp_path / "o"), "--serial"]) == 2
+    assert re.search("srrr-pin: error: .*spec.json: .*" + message, capsys.readouterr().err)
+
+
+def test_unknown_design_parameter_is_a_failed_design_named(serial):
+    result = run_sweep({"base": {"elements_per_rod": 1}, "grid": {"pose": "paper1", "xy_range": "0:0:0.01"},
+                        "designs": [{"name": "ok"}, {"name": "typo", "parameters": {"rod_diameter": 0.06}}]}, "serial")
+    ok, typo = result.results
+    assert ok["status"] == "ok" and typo["status"] == "failed"
+    assert "design 'typo': parameters: unknown parameter(s) ['rod_diameter']" in typo["error"]
+
+
+def test_default_local_cluster_of_two_threads(serial):
+    result = run_sweep(SPEC, workers=2, processes=False)
+    assert result.scheduler == "local:2"
+    for a, b in zip(serial.results, result.results):
+        assert a["name"] == b["name"] and np.array_equal(a["freq_hz"], b["freq_hz"])
+
+
+def test_bad_workers(tmp_path, capsys):
+    path = tmp_path / "spec.json"
+    path.write_text(json.dumps({"grid": {"pose": "paper1"}}))
+    assert main(["sweep", str(path), "--out", str(tmp_path / "o"), "--workers", "0"]) == 2
+    assert "--workers must be >= 1" in capsys.readouterr().err

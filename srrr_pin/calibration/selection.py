@@ -4,8 +4,12 @@ Forward steps with swaps and a backward pass.  Each step screens every candidate
 (:mod:`~srrr_pin.calibration.screening`), fits the best global and local candidate
 of each family, each family's global candidates as a block and the pairs of the
 best ones (:mod:`~srrr_pin.calibration.identification`), and judges them by
-leave-poses-out cross-validation and BIC.  A step is taken only when both improve
-clearly (:func:`significantly_better`).
+leave-poses-out cross-validation and BIC.  A step is taken only when its gain is
+clear *and significant*: the paired per-mode differences of the cross-validated
+loss must pass a signed-rank test at :data:`SIGNIFICANCE`, so that a gain carried
+by one or two modes, which noise or round-off can give or take, never decides
+(:func:`paired_gain`); and of the fits as good as the best, the one with the fewest
+effects is taken (:func:`simplest_as_good`).
 """
 
 from __future__ import annotations
@@ -16,6 +20,7 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy.stats import norm, wilcoxon
 from threadpoolctl import threadpool_limits
 
 from ..core.model import build_model
@@ -28,6 +33,9 @@ from .screening import screen
 #: Forward-selection acceptance: improvement of the cross-validated score and of BIC.
 ACCEPT_CV = 10.0
 ACCEPT_BIC = 10.0
+#: A richer spec wins only if its per-mode gain in cross-validated loss passes a one-sided
+#: Wilcoxon signed-rank test at this normal quantile (2.0: p = 0.023).
+SIGNIFICANCE = 2.0
 #: After the first step, candidates are fitted only if the screen predicts they explain
 #: at least this fraction of the remaining frequency residual.
 SCREEN_MIN = 0.05
@@ -108,14 +116,36 @@ class Runner:
             self.pool.shutdown()
 
 
+def paired_gain(simpler: Fit, richer: Fit) -> float:
+    """How significantly ``richer`` predicts the left-out poses better than ``simpler``, mode by mode.
+
+    Each measured mode's cross-validated loss, (frequency error / sigma_f)^2 +
+    (1 - MAC) / sigma_s^2 with the richer fit's noise levels, is compared between
+    the two fits by the Wilcoxon signed-rank test (one-sided): a gain must hold
+    across the modes, not be carried by the one or two that a squared-error score
+    lets dominate (which noise or round-off can give or take).
+
+    Returns
+    -------
+    float
+        The test's p-value as a standard normal quantile (2: p = 0.023); 0 when no
+        mode changes, negative when ``simpler`` does better.
+    """
+    d = simpler.cv.mode_losses(richer.sigma_f, richer.sigma_s) - richer.cv.mode_losses(richer.sigma_f, richer.sigma_s)
+    if not np.any(d):
+        return 0.0
+    return float(norm.isf(wilcoxon(d, alternative="greater").pvalue))
+
+
 def significantly_better(richer: Fit, simpler: Fit) -> bool:
-    """``richer`` beats ``simpler`` clearly: the cross-validated score and BIC both improve by their margins."""
-    return richer.cv_score < simpler.cv_score - ACCEPT_CV and richer.bic < simpler.bic - ACCEPT_BIC
+    """``richer`` beats ``simpler`` clearly (score and BIC margins) and significantly (:func:`paired_gain`)."""
+    return (richer.cv_score < simpler.cv_score - ACCEPT_CV and richer.bic < simpler.bic - ACCEPT_BIC
+            and paired_gain(simpler, richer) >= SIGNIFICANCE)
 
 
 def not_worse(simpler: Fit, richer: Fit) -> bool:
-    """``simpler`` does as well as ``richer``: its cross-validated score within the margin."""
-    return simpler.cv_score < richer.cv_score + ACCEPT_CV
+    """``simpler`` does as well as ``richer``: within the score margin, or no significant paired gain."""
+    return simpler.cv_score < richer.cv_score + ACCEPT_CV or paired_gain(simpler, richer) < SIGNIFICANCE
 
 
 def choose(scores: dict, library, overall: int = 3) -> list:
@@ -167,10 +197,14 @@ def swap_jobs(chosen, scores, starts, current: Fit) -> list:
 
 
 def simplest_as_good(fits) -> Fit:
-    """The best-scored fit, or the best of the smaller combinations that do as well (:func:`not_worse`)."""
+    """The smallest combination that does as well as the best-scored fit (:func:`not_worse`).
+
+    Among those with the fewest effect records, the best-scored.  (The one-standard-error
+    rule: a richer model has to earn its place by a significant gain.)
+    """
     best = min(fits, key=lambda f: f.cv_score)
-    smaller = [f for f in fits if len(f.spec.candidates) < len(best.spec.candidates) and not_worse(f, best)]
-    return min(smaller, key=lambda f: f.cv_score) if smaller else best
+    as_good = [f for f in fits if f is best or not_worse(f, best)]
+    return min(as_good, key=lambda f: (len(f.spec.candidates), f.cv_score))
 
 
 @dataclass

@@ -132,3 +132,59 @@ def test_cross_validation_step_keeps_undetermined_parameters_and_bounds():
     s = bounded_gauss_newton_step(J, r, np.array([-5.0, -0.1, -5.0]), np.full(3, 5.0))
     assert s[1] == pytest.approx(-0.1) and np.all(s >= np.array([-5.0, -0.1, -5.0]) - 1e-12)
 
+
+def _jittered(data, rel: float, seed: int = 123):
+    """The same data with every frequency and shape value moved by ``rel`` relative (round-off sized)."""
+    import copy
+
+    out = copy.deepcopy(data)
+    rng = np.random.default_rng(seed)
+    for pm in out.modes.values():
+        pm.freq_hz[:] = pm.freq_hz * (1.0 + rel * rng.normal(size=pm.freq_hz.size))
+        if pm.shapes is not None:
+            pm.shapes[:] = pm.shapes * (1.0 + rel * rng.normal(size=pm.shapes.shape))
+    return out
+
+
+@pytest.mark.parametrize("case, seed, jitter", [
+    ("material", 6, 0.0),  # another noise draw
+    ("material", 5, 1e-9),  # the same data, perturbed at round-off level
+    ("none", 7, 0.0),
+])
+def test_the_selection_is_stable(case, seed, jitter):
+    """The material truth was once answered with material + joint masses at A, B, C on one machine and
+    material alone on another (a 0.02 % gain at 0.32 % noise decided).  A step now needs a gain that a
+    signed-rank test over the measured modes finds significant, and of the fits as good as the best the
+    one with the fewest effects is taken."""
+    effects, source, families, _ = CASES[case]
+    truth = build_model(effects=effects, elements_per_rod=4)
+    data = synthesize(truth, TRAIN, seed=seed, source=source)
+    if jitter:
+        data = _jittered(data, jitter)
+    result = calibrate(data, progress=False, workers=1)
+    assert sorted(result.selected.spec.families) == sorted(families), result.message
+    assert len(result.selected.spec.candidates) == len(effects), result.selected.spec.name
+
+
+def test_paired_gain_needs_the_modes_to_agree():
+    """One mode's large gain is not significant; a small gain in every mode is."""
+    from types import SimpleNamespace
+
+    from srrr_pin.calibration.evaluator import Metrics
+    from srrr_pin.calibration.selection import SIGNIFICANCE, paired_gain
+
+    def fit(errors_pct):
+        per_pose = {"p": {"freq_error_pct": list(errors_pct), "mac": None, "model_mode": []}}
+        cv = Metrics(0.0, 0.0, None, 0.0, 0.0, len(errors_pct), 0, per_pose)
+        return SimpleNamespace(cv=cv, sigma_f=0.003, sigma_s=0.03)
+
+    rng = np.random.default_rng(1)
+    base = 0.3 * rng.normal(size=40)
+    one_mode = base + 0.01 * rng.normal(size=40)  # the others as good, give or take noise
+    one_mode[7] = 0.0
+    simpler = fit(base)
+    simpler.cv.per_pose["p"]["freq_error_pct"][7] = 3.0  # the simpler model misses one mode by 3 %
+    assert paired_gain(simpler, fit(one_mode)) < SIGNIFICANCE
+    assert paired_gain(fit(base), fit(0.8 * base)) > SIGNIFICANCE  # every mode a little better
+    assert paired_gain(fit(0.8 * base), fit(base)) < 0  # worse is never significant
+    assert paired_gain(fit(base), fit(base)) == 0.0

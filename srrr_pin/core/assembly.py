@@ -23,7 +23,7 @@ in ``data.assembly_plan`` (built at the first assembly of a :class:`~srrr_pin.mo
 from __future__ import annotations
 
 import threading
-from collections import OrderedDict
+from collections import Counter, OrderedDict
 from dataclasses import dataclass
 
 import numpy as np
@@ -459,6 +459,10 @@ def assemble_difference(model_a, model_b, data, dense: bool = False):
     """
     if model_a.gamma_key != model_b.gamma_key:
         raise ValueError("assemble_difference needs two models with the same coordinate layout")
+    if model_a.parameters != model_b.parameters:
+        # the platform's given mass matrix is not differenced: other parameters need a full assembly
+        raise ValueError("assemble_difference needs two models with the same parameters (only effects, "
+                         "rods and the mass kind may differ)")
     layout, geometry = model_a.layout, data.geometry
     terms = []
     changed = [key for key in ROD_ORDER if model_a.rods[key] is not model_b.rods[key]]
@@ -468,11 +472,16 @@ def assemble_difference(model_a, model_b, data, dense: bool = False):
             ra, rb = model_a.rods[key], model_b.rods[key]
             terms.append(("K", rb.K_local - ra.K_local, maps[key]))
             terms.append(("M", rb.M_local - ra.M_local, maps[key]))
+    # effects compared as multisets: two equal records (two equal payloads) count twice
+    only_b = Counter(model_b.effects) - Counter(model_a.effects)
+    only_a = Counter(model_a.effects) - Counter(model_b.effects)
     for effect in model_b.effects:
-        if effect not in model_a.effects:
+        if only_b[effect] > 0:
+            only_b[effect] -= 1
             terms.extend(effect_terms(effect, layout, geometry))
     for effect in model_a.effects:
-        if effect not in model_b.effects:
+        if only_a[effect] > 0:
+            only_a[effect] -= 1
             terms.extend((m, -np.asarray(c), g) for m, c, g in effect_terms(effect, layout, geometry))
     index = {"K": 0, "M": 1}
     dK, dM = assemble_many([(index[m], c, g) for m, c, g in terms], layout.n, 2, dense)

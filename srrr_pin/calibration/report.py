@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from ..core.model import build_model
+from ..correlation.pairing import UNPAIRED_MAC
 from ..io.model_file import save_model
 from .evaluator import Evaluator
 from .selection import CalibrationResult, selected_effects_json
@@ -75,6 +76,8 @@ def summary_dict(result: CalibrationResult) -> dict:
         },
         "explained": result.explained,
         "message": result.message,
+        "unpaired": [{k: v for k, v in u.items() if k != "index"} for u in result.unpaired],
+        "residual_pattern": result.residual_pattern,
         "noise": result.noise,
         "candidates": candidates_table(result),
         "bic": {"before": nom.bic, "after": sel.bic},
@@ -232,7 +235,30 @@ def _markdown(result: CalibrationResult, summary: dict, figures) -> str:
               f"{n['freq_pct']:.3g} %" + (f", shape component {n['shape']:.3g}" if n["shape"] else "")
               + (f"; from measured repeated pairs: {n['repeated_pairs_freq_pct']:.3g} %"
                  if n["repeated_pairs_freq_pct"] is not None else "")
-              + (f"; given: {n['given_freq_pct']:.3g} %" if n["given_freq_pct"] is not None else "") + "."]
+              + (f"; given: {n['given_freq_pct']:.3g} %" if n["given_freq_pct"] is not None else "") + "."
+              + ("  No noise level to judge against." if n["reference_freq_pct"] is None
+                 else f"  Judged against {n['reference_freq_pct']:.3g} % ({n['reference']}).")]
+    if s["unpaired"]:
+        lines += ["", "## Unpaired measured modes", "",
+                  "Their shapes resemble no mode of the nominal robot (MAC below "
+                  f"{UNPAIRED_MAC:g} with every model mode): a local resonance of a cable, a bracket or a sensor "
+                  "mount.  They are left out of the fit, not forced onto a model mode.", "",
+                  "| pose | mode | frequency (Hz) | best MAC |", "| --- | --- | --- | --- |"]
+        lines += [f"| {u['pose']} | {u['mode']} | {u['freq_hz']:.3f} | {u['best_mac']:.3f} |" for u in s["unpaired"]]
+    pattern = s["residual_pattern"]
+    lines += ["", "## Where the residual lives", "",
+              "Poses by cross-validated frequency RMS (%): "
+              + ", ".join(f"{k} {v:.3g}" for k, v in list(pattern["poses"].items())[:5]) + ".", "",
+              "| worst modes: pose | mode | CV frequency error (%) | MAC | loss (noise units) |",
+              "| --- | --- | --- | --- | --- |"]
+    lines += [f"| {m['pose']} | {m['mode']} | {m['freq_error_pct']:.3f} | "
+              f"{'-' if m['mac'] is None else format(m['mac'], '.4f')} | {m['loss']:.1f} |" for m in pattern["modes"]]
+    if pattern["sensors"]:
+        lines += ["", "Sensors by shape residual (RMS in units of the shape noise): "
+                  + ", ".join(f"{k} {v:.2f}" for k, v in list(pattern["sensors"].items())[:6]) + "."]
+    if pattern["closest"]:
+        lines += ["", "Closest candidates at the last screening (fraction of what remained they would remove): "
+                  + ", ".join(f"{c['candidate']} {c['fraction']:.2f}" for c in pattern["closest"]) + "."]
     lines += ["", "## Candidates", "",
               "| candidate | step | parameters | CV freq RMS (%) | CV mean MAC | CV score | BIC | screen |",
               "| --- | --- | --- | --- | --- | --- | --- | --- |"]

@@ -25,10 +25,12 @@ from threadpoolctl import threadpool_limits
 
 from ..core.model import build_model
 from ..core.parameters import Parameters
+from ..correlation.pairing import UNPAIRED_MAC, unpaired_modes
 from .candidates import Spec, candidate_library, conflicts, family_blocks
 from .evaluator import Evaluator
 from .identification import Fit, cross_validate, cv_folds, fit_spec
 from .screening import screen
+from .verdict import noise_levels, residual_pattern, verdict
 
 #: Forward-selection acceptance: improvement of the cross-validated score and of BIC.
 ACCEPT_CV = 10.0
@@ -222,13 +224,19 @@ class CalibrationResult:
     screening : list of dict
         Per step: candidate name -> predicted chi^2 reduction.
     noise : dict
-        Noise estimates: ``freq_pct`` and ``shape`` from the selected fit's residuals,
-        ``repeated_pairs_freq_pct`` from measured repeated pairs, ``given_freq_pct``.
-    explained : bool or None
-        Whether the selected model leaves residuals at the noise level (None: no
-        independent noise level to judge against).
+        Noise levels (:func:`~srrr_pin.calibration.verdict.noise_levels`): ``freq_pct`` and ``shape``
+        from the selected fit's residuals, ``repeated_pairs_freq_pct``, ``given_freq_pct``, and the
+        ``reference_freq_pct`` judged against with its ``reference`` (where it came from).
+    explained : bool
+        Whether the selected model leaves residuals at the noise level on poses left out of the fit.
     message : str
     seconds : float
+    measured : MeasuredData
+        The data calibrated on (the unpaired modes set aside).
+    unpaired : list of dict
+        Measured modes that resemble no model mode (:func:`find_unpaired`), left out of the fit.
+    residual_pattern : dict
+        Where what remains lives (:func:`~srrr_pin.calibration.verdict.residual_pattern`).
     """
 
     nominal: Fit
@@ -236,7 +244,7 @@ class CalibrationResult:
     fits: list
     screening: list
     noise: dict
-    explained: bool | None
+    explained: bool
     message: str
     seconds: float
     parameters: Parameters
@@ -244,27 +252,8 @@ class CalibrationResult:
     library: list = field(default_factory=list)
     measured: object = None
     folds: list = field(default_factory=list)
-
-
-def repeated_pair_noise(measured, fit: Fit) -> float | None:
-    """Relative frequency noise from measured modes paired into one repeated model group.
-
-    At a symmetric pose two measured modes of a repeated pair differ only by noise:
-    their relative split d has E[d^2] = 2 sigma^2.  Needs at least two such pairs.
-    """
-    splits = []
-    for name, pr in fit.pairing.items():
-        freq = measured.modes[name].freq_hz
-        seen = {}
-        for j, g in enumerate(pr.groups):
-            if len(g) > 1:
-                seen.setdefault(g, []).append(freq[j])
-        for fs in seen.values():
-            if len(fs) == 2:
-                splits.append((fs[1] - fs[0]) / (0.5 * (fs[0] + fs[1])))
-    if len(splits) < 2:
-        return None
-    return float(np.sqrt(np.mean(np.square(splits)) / 2.0))
+    unpaired: list = field(default_factory=list)
+    residual_pattern: dict = field(default_factory=dict)
 
 
 def calibrate(measured, families=None, parameters: Parameters | None = None, elements: int = CALIBRATION_ELEMENTS,
@@ -296,6 +285,12 @@ def calibrate(measured, families=None, parameters: Parameters | None = None, ele
     t0 = time.perf_counter()
     parameters = parameters or Parameters()
     library = candidate_library(families)
+    unpaired = find_unpaired(measured, parameters, elements)
+    if unpaired:
+        drop = {}
+        for u in unpaired:
+            drop.setdefault(u["pose"], []).append(u["index"])
+        measured = measured.without_modes(drop)
     problem = Problem(measured, parameters, elements, cv_folds([p.name for p in measured.poses], n_folds))
     with threadpool_limits(1):  # small dense problems: one BLAS thread is fastest
         runner = Runner(workers)
@@ -306,15 +301,41 @@ def calibrate(measured, families=None, parameters: Parameters | None = None, ele
             runner.close()
             if bar:
                 bar.close()
-    noise = {"freq_pct": 100 * selected.sigma_f, "shape": selected.sigma_s if measured.has_shapes else None,
-             "repeated_pairs_freq_pct": None, "given_freq_pct": freq_noise_pct}
-    rp = repeated_pair_noise(measured, selected)
-    if rp is not None:
-        noise["repeated_pairs_freq_pct"] = 100 * rp
-    reference = freq_noise_pct if freq_noise_pct is not None else noise["repeated_pairs_freq_pct"]
-    explained, message = verdict(nominal, selected, reference)
+    noise = noise_levels(measured, selected, freq_noise_pct)
+    with threadpool_limits(1):
+        pattern = residual_pattern(selected, measured, parameters, elements, screening, library)
+    explained, message = verdict(nominal, selected, noise, pattern, unpaired)
     return CalibrationResult(nominal, selected, fits, screening, noise, explained, message,
-                             time.perf_counter() - t0, parameters, elements, library, measured, problem.folds)
+                             time.perf_counter() - t0, parameters, elements, library, measured, problem.folds,
+                             unpaired, pattern)
+
+
+def find_unpaired(measured, parameters, elements: int, mac_min: float = UNPAIRED_MAC) -> list:
+    """Measured modes whose shape resembles no mode of the nominal robot (a local resonance of a cable or a
+    bracket): they are reported and left out of the fit, never forced onto a model mode.
+
+    Judged on the shapes alone (MAC against every model group, :func:`~srrr_pin.correlation.pairing.unpaired_modes`),
+    so that the frequency errors of a far-off nominal robot do not count; data without shapes have none.
+
+    Returns
+    -------
+    list of dict
+        ``{"pose", "mode" (label), "index" (0-based), "freq_hz", "best_mac"}``.
+    """
+    if not measured.has_shapes:
+        return []
+    with threadpool_limits(1):
+        ev = Evaluator(measured, Spec(), parameters, elements)
+        states = ev.modal(np.zeros(0))
+    out = []
+    for name, w in ev.poses.items():
+        if w.shapes is None:
+            continue
+        st, K = states[name], w.n_model
+        for j, best in unpaired_modes(w.shapes, st.A[:, :K], st.f[:K], mac_min):
+            out.append({"pose": name, "mode": int(measured.modes[name].labels[j]), "index": j,
+                        "freq_hz": float(w.freq[j]), "best_mac": best})
+    return out
 
 
 def _progress_bar():
@@ -390,37 +411,6 @@ def _tick(bar, n: int, label: str | None = None):
             bar.set_postfix_str(label)
         bar.refresh()
     return bar.update
-
-
-def verdict(nominal: Fit, selected: Fit, noise_pct):
-    """Is what remains at the noise level?  Judged on the cross-validated frequency RMS.
-
-    Returns
-    -------
-    explained : bool or None
-        None where no independent noise level is known.
-    message : str
-    """
-    cv = selected.cv.freq_rms_pct
-    if noise_pct is None:
-        if not selected.spec.candidates:
-            return None, (f"no effect needed: no candidate improves the cross-validated residual "
-                          f"(frequency RMS {cv:.3g} %); no independent noise level to judge it against")
-        return None, (f"selected {selected.spec.name}: cross-validated frequency RMS "
-                      f"{nominal.cv.freq_rms_pct:.3g} % -> {cv:.3g} %; no independent noise level to judge "
-                      "whether what remains is noise")
-    limit = 2.0 * noise_pct
-    if not selected.spec.candidates:
-        if cv <= limit:
-            return True, (f"no effect needed: the residual (frequency RMS {cv:.3g} %) is at the noise level "
-                          f"({noise_pct:.3g} %)")
-        return False, (f"no candidate explains the residual: frequency RMS {cv:.3g} % remains against a noise "
-                       f"level of {noise_pct:.3g} %")
-    if cv <= limit:
-        return True, (f"{selected.spec.name} explains the residual: cross-validated frequency RMS "
-                      f"{nominal.cv.freq_rms_pct:.3g} % -> {cv:.3g} % (noise {noise_pct:.3g} %)")
-    return False, (f"no candidate fully explains the residual: after {selected.spec.name} the cross-validated "
-                   f"frequency RMS is {cv:.3g} % against a noise level of {noise_pct:.3g} %")
 
 
 def selected_effects_json(fit: Fit) -> list:

@@ -30,6 +30,11 @@ from .mac import repeated_groups
 GROUP_TOLERANCE = 2e-3
 #: Frequency scale of the pairing cost when shapes exist (log ratio).
 FREQUENCY_SCALE = 0.3
+#: A measured shape whose MAC with every model group stays below this resembles no mode of the model
+#: (a cable's or a bracket's local resonance): it is left unpaired.  Real modes of the example lab reach
+#: 0.48 against the nominal robot, 0.99 against the calibrated one; a random shape over 33 sensor
+#: components about 0.1.
+UNPAIRED_MAC = 0.3
 
 
 def model_groups(freq_hz, tolerance: float = GROUP_TOLERANCE) -> list:
@@ -132,3 +137,33 @@ def pair_modes(meas_freq, model_freq, meas_shapes=None, model_shapes=None,
             for j, k in zip(sorted(members, key=lambda j: fm[j]), chosen):
                 index[j] = k
     return Pairing(tuple(int(k) for k in index), tuple(group_of[int(k)] for k in index))
+
+
+def unpaired_modes(meas_shapes, model_shapes, model_freq, mac_min: float = UNPAIRED_MAC,
+                   tolerance: float = GROUP_TOLERANCE) -> list:
+    """Measured modes whose shape resembles no model mode, whatever the frequencies.
+
+    Parameters
+    ----------
+    meas_shapes : ndarray, shape (m, L)
+        NaN where not measured; rows of NaN (no shape) are never unpaired.
+    model_shapes : ndarray, shape (L, K)
+    model_freq : array_like, shape (K,)
+        Model frequencies (Hz), ascending (for the groups).
+    mac_min : float
+        Best MAC below which a measured mode is unpaired.
+
+    Returns
+    -------
+    list of (int, float)
+        (measured mode index, its best MAC over the model groups), ascending index.
+    """
+    groups = model_groups(model_freq, tolerance)
+    mac = group_macs(meas_shapes, model_shapes, groups)
+    out = []
+    for j in range(mac.shape[0]):
+        if not np.isnan(mac[j]).all():
+            best = float(np.nanmax(mac[j]))
+            if best < mac_min:
+                out.append((j, best))
+    return out

@@ -106,6 +106,21 @@ class MeasuredData:
         return MeasuredData(self.path, [self.pose(n) for n in names], self.sensors,
                             {n: self.modes[n] for n in names})
 
+    def without_modes(self, drop: dict) -> MeasuredData:
+        """The same data without some measured modes: ``drop`` maps pose -> indices (0-based) into its modes.
+
+        The other modes keep their labels.  A pose that would be left with no mode is an error.
+        """
+        modes = dict(self.modes)
+        for name, idx in drop.items():
+            pm = modes[name]
+            keep = np.setdiff1d(np.arange(len(pm.freq_hz)), np.asarray(list(idx), dtype=int))
+            if keep.size == 0:
+                raise DataFormatError(f"pose {name}: no measured mode left once the unpaired ones are set aside",
+                                      self.path or "")
+            modes[name] = PoseModes(pm.labels[keep], pm.freq_hz[keep], None if pm.shapes is None else pm.shapes[keep])
+        return MeasuredData(self.path, self.poses, self.sensors, modes)
+
     @property
     def n_frequencies(self) -> int:
         return sum(len(m.freq_hz) for m in self.modes.values())

@@ -88,7 +88,7 @@ def _zero_length(ops, tag, n1, n2, axis, stiff):
 def opensees_modes(geometry, nodes_s: dict, parameters: Parameters | None = None, effects=(),
                    n_modes: int = 6, solver: str = "-genBandArpack", shapes: bool = True,
                    constraints: str = "Transformation", penalty: float = PENALTY_LINK,
-                   margin: int | None = None, platform_mass: str = "points") -> ReferenceResult:
+                   margin: int | None = None, platform_mass: str = "points", links=()) -> ReferenceResult:
     """Natural frequencies (and nodal mode shapes) from an OpenSeesPy model of the robot.
 
     Parameters
@@ -123,6 +123,11 @@ def opensees_modes(geometry, nodes_s: dict, parameters: Parameters | None = None
         exact for any orientation.  ``nodal``: mass and the three principal moments as
         one nodal mass at o, which OpenSees takes in world axes: exact only when the
         platform axes are the world axes (untilted, unyawed platform; checked).
+    links : sequence of (node, node, k)
+        Springs that no effect family describes (for truths outside the library): an
+        axial spring of stiffness k (N/m) between two rod nodes, each named as in
+        ``node_tags``, ``(limb, rod, index along the rod)``; a ``Truss`` of A = 1 and
+        E = k L.
     """
     import openseespy.opensees as ops
 
@@ -238,6 +243,10 @@ def opensees_modes(geometry, nodes_s: dict, parameters: Parameters | None = None
         if isinstance(e, Payload):
             ops.mass(rigid(o + R @ np.asarray(e.offset)), e.m, e.m, e.m, 0.0, 0.0, 0.0)
 
+    for n, (a, b, k) in enumerate(links):
+        xa, xb = np.array(ops.nodeCoord(node_tags[a])), np.array(ops.nodeCoord(node_tags[b]))
+        ops.uniaxialMaterial("Elastic", 900000 + n, float(k) * float(np.linalg.norm(xb - xa)))
+        ops.element("Truss", next(etag) + 900000, node_tags[a], node_tags[b], 1.0, 900000 + n)
     if constraints == "Penalty":
         ops.constraints("Penalty", penalty, penalty)
     else:
@@ -262,7 +271,7 @@ def reference_modes(model, data, n_modes: int = 6, solver: str = "-genBandArpack
                     shapes: bool = True, **options) -> ReferenceResult:
     """:func:`opensees_modes` for the pose set in ``data`` and ``model``'s parameters and effects.
 
-    ``options``: ``constraints``, ``penalty``, ``margin``, ``platform_mass`` of :func:`opensees_modes`.
+    ``options``: ``constraints``, ``penalty``, ``margin``, ``platform_mass``, ``links`` of :func:`opensees_modes`.
     """
     if model.mass != "consistent":
         raise ValueError("the OpenSees reference uses the consistent Timoshenko mass; "

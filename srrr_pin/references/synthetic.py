@@ -41,7 +41,7 @@ def workspace_poses(base, n: int, seed: int = 0, radius: float = 0.07, z_range=(
     return out
 
 
-def _truth_modes(model, pose, sensors, n_modes, source):
+def _truth_modes(model, pose, sensors, n_modes, source, truth_options=None):
     data = model.createData()
     set_pose(model, data, pose)
     f, phi = compute_modes(model, data, n_modes + 2)
@@ -52,7 +52,7 @@ def _truth_modes(model, pose, sensors, n_modes, source):
         raise ValueError(f"unknown truth source {source!r}")
     from .opensees import reference_modes
 
-    ref = reference_modes(model, data, n_modes, shapes=True)
+    ref = reference_modes(model, data, n_modes, shapes=True, **(truth_options or {}))
     shapes = np.zeros((n_modes, len(sensors), 3))
     R = data.geometry.rotation
     for j, s in enumerate(sensors):
@@ -71,7 +71,8 @@ def _truth_modes(model, pose, sensors, n_modes, source):
 
 def synthesize(model, poses, sensors=DEFAULT_SENSORS, n_modes: int = 6, freq_noise: float = 0.003,
                shape_noise: float = 0.03, missing: float = 0.1, with_shapes: bool = True, seed: int = 0,
-               source: str = "srrr") -> MeasuredData:
+               source: str = "srrr", spurious: int = 0, n_missing: int | None = None,
+               truth_options: dict | None = None) -> MeasuredData:
     """Measured data of ``model`` (the truth) at ``poses``.
 
     Parameters
@@ -92,12 +93,28 @@ def synthesize(model, poses, sensors=DEFAULT_SENSORS, n_modes: int = 6, freq_noi
     seed : int
     source : {'srrr', 'opensees'}
         The truth's solver.
+    spurious : int
+        Measured modes that are no mode of the robot (a cable's or a bracket's local resonance): a
+        random shape at a random frequency between the pose's first and last, in as many random poses.
+    n_missing : int, optional
+        Exactly this many modes missing (at random, never a whole pose) instead of ``missing``.
+    truth_options : dict, optional
+        Options of the OpenSees truth (:func:`~srrr_pin.references.opensees.opensees_modes`), e.g.
+        ``links``: springs that no effect family describes.
     """
     rng = np.random.default_rng(seed)
     sensors = list(sensors)
     modes = {}
+    gone = set()
+    if n_missing is not None:
+        slots = [(p.name, k) for p in poses for k in range(n_modes)]
+        gone = {slots[i] for i in rng.choice(len(slots), size=n_missing, replace=False)}
+    extra = {}
+    if spurious:
+        for i in rng.choice(len(poses), size=spurious, replace=spurious > len(poses)):
+            extra[poses[int(i)].name] = extra.get(poses[int(i)].name, 0) + 1
     for pose in poses:
-        f, shapes = _truth_modes(model, pose, sensors, n_modes, source)
+        f, shapes = _truth_modes(model, pose, sensors, n_modes, source, truth_options)
         # an arbitrary basis inside repeated groups
         for g in model_groups(f, 1e-6):
             if len(g) > 1:
@@ -109,9 +126,16 @@ def synthesize(model, poses, sensors=DEFAULT_SENSORS, n_modes: int = 6, freq_noi
             sh = shapes[k] / np.sqrt(np.mean(shapes[k] ** 2))
             sh = sh + shape_noise * rng.normal(size=sh.shape)
             noisy.append(sh * rng.choice([-1.0, 1.0]) * rng.uniform(0.5, 2.0))
-        keep = [k for k in range(n_modes) if rng.uniform() >= missing]
+        if n_missing is None:
+            keep = [k for k in range(n_modes) if rng.uniform() >= missing]
+        else:
+            keep = [k for k in range(n_modes) if (pose.name, k) not in gone]
         if not keep:
             keep = [0]
+        for _ in range(extra.get(pose.name, 0)):  # a local resonance: a shape of its own
+            f_meas = np.append(f_meas, rng.uniform(f_meas[0], f_meas[-1]))
+            noisy.append(rng.normal(size=noisy[0].shape))
+            keep.append(len(f_meas) - 1)
         order = sorted(keep, key=lambda k: f_meas[k])
         pm = PoseModes(np.arange(1, len(order) + 1), f_meas[order],
                        np.array([noisy[k] for k in order]) if with_shapes else None)

@@ -188,3 +188,19 @@ def test_paired_gain_needs_the_modes_to_agree():
     assert paired_gain(fit(base), fit(0.8 * base)) > SIGNIFICANCE  # every mode a little better
     assert paired_gain(fit(0.8 * base), fit(base)) < 0  # worse is never significant
     assert paired_gain(fit(base), fit(base)) == 0.0
+
+
+def test_scatter_noise_sees_noise_not_a_mode_s_offset():
+    """The noise estimate of data without repeated pairs: each mode's errors about their own mean."""
+    from types import SimpleNamespace
+
+    from srrr_pin.calibration.verdict import scatter_noise
+
+    rng = np.random.default_rng(2)
+    offset = np.array([0.0, 2.0, -1.0, 0.5, 0.0, 3.0])  # % per model mode: what a missing effect does
+    per_pose = {f"P{i}": {"freq_error_pct": list(offset + 0.3 * rng.normal(size=6)), "model_mode": [1, 2, 3, 4, 5, 6],
+                          "mac": None} for i in range(12)}
+    fit = SimpleNamespace(train=SimpleNamespace(per_pose=per_pose))
+    assert 100 * scatter_noise(fit) == pytest.approx(0.3, rel=0.2)  # 66 degrees of freedom
+    one = SimpleNamespace(train=SimpleNamespace(per_pose={"P0": per_pose["P0"]}))
+    assert scatter_noise(one) is None  # one pose: no scatter to see

@@ -40,6 +40,12 @@ def test_example_lab_calibrates_and_predicts_its_heldout_poses(tmp_path, capsys)
     assert summary["explained"]
     assert summary["noise"]["repeated_pairs_freq_pct"] == pytest.approx(0.25, abs=0.15)
     assert {"name", "n_params", "cv_freq_rms_pct", "cv_score"} <= set(summary["candidates"][0])
+    # nothing unpaired; where the rest lives: every pose, the worst modes, every sensor, the closest candidates
+    assert summary["unpaired"] == [] and summary["noise"]["reference"] == "repeated pairs"
+    pattern = summary["residual_pattern"]
+    assert len(pattern["poses"]) == summary["n_poses"] and len(pattern["modes"]) == 5
+    assert len(pattern["sensors"]) == 11 and max(pattern["sensors"].values()) < 2.0  # shapes at their noise
+    assert len(pattern["closest"]) == 3
     # unseen poses, against the true frequencies made by someone else
     before, after = _validate(capsys, out / "model.json", DATA / "example_lab" / "heldout" / "poses.csv",
                               DATA / "example_lab" / "truth_heldout.csv")

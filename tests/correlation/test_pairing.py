@@ -262,3 +262,21 @@ def test_fewer_model_modes_than_measured_raises():
 def test_model_frequencies_not_ascending_raise():
     with pytest.raises(SrrrPinError, match="ascending"):
         pair_modes([10.0, 20.0], [30.0, 20.0, 10.0])
+
+
+def test_unpaired_modes_are_the_shapes_no_model_group_resembles():
+    from srrr_pin.correlation.pairing import unpaired_modes
+
+    rng = np.random.default_rng(3)
+    model = np.linalg.qr(rng.normal(size=(33, 6)))[0]  # six orthonormal model shapes
+    freq = np.array([10.0, 20.0, 20.0, 30.0, 40.0, 50.0])  # a repeated pair at 20 Hz
+    inside = model[:, 1] * 0.6 + model[:, 2] * 0.8  # in the pair's subspace: MAC 1 with the group
+    local = rng.normal(size=33)
+    local -= model @ (model.T @ local)  # orthogonal to every model shape: MAC 0
+    meas = np.vstack([model[:, 0] * -2.0, inside, local, np.full(33, np.nan)])
+    out = unpaired_modes(meas, model, freq)
+    assert [j for j, _ in out] == [2] and out[0][1] == pytest.approx(0.0, abs=1e-12)
+    # the threshold is the MAC: a shape half-way between a mode and nothing
+    half = model[:, 3] + local / np.linalg.norm(local) * np.linalg.norm(model[:, 3])  # MAC 0.5 with mode 4
+    assert unpaired_modes(half[None, :], model, freq, mac_min=0.49) == []
+    assert [j for j, _ in unpaired_modes(half[None, :], model, freq, mac_min=0.51)] == [0]

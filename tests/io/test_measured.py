@@ -82,3 +82,18 @@ def test_shapes_are_optional(folder):
     (folder / "shapes.csv").unlink()
     data = read_measured(folder)
     assert not data.has_shapes and data.n_frequencies == 64
+
+
+def test_without_modes_keeps_the_other_labels_and_refuses_an_empty_pose():
+    from srrr_pin.core.parameters import Parameters
+    from srrr_pin.io.measured import read_measured
+
+    data = read_measured(EXAMPLE, Parameters())
+    name = data.poses[0].name
+    pm = data.modes[name]
+    out = data.without_modes({name: [1]})
+    assert list(out.modes[name].labels) == [pm.labels[0], *pm.labels[2:]]
+    assert out.modes[name].freq_hz[1] == pm.freq_hz[2] and out.modes[name].shapes.shape[0] == len(pm.labels) - 1
+    assert out.n_frequencies == data.n_frequencies - 1 and data.modes[name] is pm  # the original is kept
+    with pytest.raises(DataFormatError, match=f"pose {name}: no measured mode left"):
+        data.without_modes({name: range(len(pm.labels))})

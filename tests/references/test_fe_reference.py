@@ -86,3 +86,18 @@ def test_mode_shapes_match_opensees_nodal_shapes(model10):
     a, b = np.vstack(ours), np.vstack(theirs)
     mac = (a.T @ b) ** 2 / np.outer(np.einsum("ij,ij->j", a, a), np.einsum("ij,ij->j", b, b))
     assert np.all(np.diag(mac) > 0.9999)
+
+
+def test_a_link_outside_every_family_stiffens_what_it_spans():
+    """The OpenSees truth's ``links``: an axial spring between two rod nodes (no effect family has one)."""
+    from srrr_pin.references.opensees import reference_modes
+
+    model = build_model(elements_per_rod=2)
+    data = model.createData()
+    set_pose(model, data, named_pose("paper1"))
+    f0 = reference_modes(model, data, 6, shapes=False).freq_hz
+    f = reference_modes(model, data, 6, shapes=False, links=[((1, "CD", 0), (3, "CD", 0), 3.0e7)]).freq_hz
+    assert np.all(f >= f0 * (1 - 1e-9)) and np.max(f / f0 - 1) > 0.01  # stiffer, by more than noise
+    # a link between nodes that do not move apart changes nothing: the two ends of one rigid platform edge
+    assert np.allclose(reference_modes(model, data, 6, shapes=False, links=[((1, "AB", 0), (2, "AB", 0), 1e9)]).freq_hz,
+                       f0, rtol=1e-7)

@@ -197,25 +197,21 @@ class Family:
 
     def template(self, **site) -> object:
         """The effect record at ``site`` (joint, limb, rod) with every strength at its start value."""
-        kw, vec = dict(site), {}
-        for p in self.strengths:
-            if p.index is None:
-                kw[p.key] = p.start
-            else:
-                vec.setdefault(p.key, [0.0, 0.0, 0.0])[p.index] = p.start
-        kw.update({k: tuple(v) for k, v in vec.items()})
-        return self.record(**kw)
+        return self._record([p.start for p in self.strengths], site)
 
     def weak_record(self, **site):
         """The record at a vanishing strength (the screening's superset model), or None."""
         if any(p.weak is None for p in self.strengths):
             return None
+        return self._record([p.weak for p in self.strengths], site)
+
+    def _record(self, values, site):
         kw, vec = dict(site), {}
-        for p in self.strengths:
+        for p, v in zip(self.strengths, values):
             if p.index is None:
-                kw[p.key] = p.weak
+                kw[p.key] = v
             else:
-                vec.setdefault(p.key, [0.0, 0.0, 0.0])[p.index] = p.weak
+                vec.setdefault(p.key, [0.0, 0.0, 0.0])[p.index] = v
         kw.update({k: tuple(v) for k, v in vec.items()})
         return self.record(**kw)
 

@@ -62,6 +62,8 @@ def cmd_modes(args) -> int:
     from .core.modal import predict
     from .io.tables import write_frequency_csv
 
+    if args.out is not None and args.poses is not None and args.out.resolve() == args.poses.resolve():
+        raise SrrrPinError(f"--out {args.out} is the --poses input: it would be overwritten")
     model = model_from_args(args)
     if args.modes < 1 or args.modes > model.n_dof:
         raise SrrrPinError(f"--modes must lie in 1..{model.n_dof}, got {args.modes}")
@@ -168,18 +170,30 @@ def cmd_calibrate(args) -> int:
     from .core.parameters import Parameters
     from .io.measured import read_measured
 
+    workers = args.workers if args.workers is not None else min(2, os.cpu_count() or 1)
+    if workers < 1:
+        raise SrrrPinError(f"--workers must be >= 1, got {workers}")
+    elements = CALIBRATION_ELEMENTS if args.elements is None else args.elements
+    max_effects = MAX_EFFECTS if args.max_effects is None else args.max_effects
+    if elements < 1:
+        raise SrrrPinError(f"--elements must be >= 1, got {elements}")
+    if max_effects < 1:
+        raise SrrrPinError(f"--max-effects must be >= 1, got {max_effects}")
+    if args.folds < 2:  # one fold would score the fit on its own poses and call it cross-validated
+        raise SrrrPinError(f"--folds must be >= 2 (cross-validation leaves poses out), got {args.folds}")
+    if args.freq_noise is not None and not (math.isfinite(args.freq_noise) and args.freq_noise > 0):
+        raise SrrrPinError(f"--freq-noise must be a positive percentage, got {args.freq_noise}")
     params = Parameters()
     if args.model is not None:
         from .io.model_file import load_model
 
         params = load_model(args.model).parameters
     measured = read_measured(args.data_dir, params)
-    workers = args.workers if args.workers is not None else min(2, os.cpu_count() or 1)
-    if workers < 1:
-        raise SrrrPinError(f"--workers must be >= 1, got {workers}")
-    result = calibrate(measured, families=args.families, parameters=params,
-                       elements=args.elements or CALIBRATION_ELEMENTS, max_effects=args.max_effects or MAX_EFFECTS,
-                       n_folds=args.folds, freq_noise_pct=args.freq_noise, progress=not args.quiet, workers=workers)
+    if len(measured.poses) < 2:
+        raise SrrrPinError(f"{args.data_dir}: {len(measured.poses)} pose: cross-validation needs two poses or more")
+    result = calibrate(measured, families=args.families, parameters=params, elements=elements,
+                       max_effects=max_effects, n_folds=args.folds, freq_noise_pct=args.freq_noise,
+                       progress=not args.quiet, workers=workers)
     summary = write_outputs(result, args.out)
     b, a = summary["cross_validation"]["before"], summary["cross_validation"]["after"]
     print(f"{result.message}")

@@ -26,6 +26,7 @@ from threadpoolctl import threadpool_limits
 from ..core.model import build_model
 from ..core.parameters import Parameters
 from ..correlation.pairing import UNPAIRED_MAC, unpaired_modes
+from ..errors import SrrrPinError
 from .candidates import Spec, candidate_library, conflicts, family_blocks
 from .evaluator import Evaluator
 from .identification import Fit, cross_validate, cv_folds, fit_spec
@@ -283,6 +284,9 @@ def calibrate(measured, families=None, parameters: Parameters | None = None, ele
         Worker processes for the candidate fits (1: in this process).
     """
     t0 = time.perf_counter()
+    if n_folds < 2 or len(measured.poses) < 2:
+        raise SrrrPinError(f"cross-validation leaves poses out: it needs two folds or more (got {n_folds}) and two "
+                           f"poses or more (got {len(measured.poses)})")
     parameters = parameters or Parameters()
     library = candidate_library(families)
     unpaired = find_unpaired(measured, parameters, elements)

@@ -8,6 +8,7 @@ extra column, a non-numeric or non-finite number, a duplicated key, each raises
 from __future__ import annotations
 
 import csv
+import io
 import json
 import math
 from pathlib import Path
@@ -15,15 +16,44 @@ from pathlib import Path
 from ..errors import DataFormatError
 
 
-def read_json(path, error=DataFormatError):
-    """Parse the JSON file ``path``; a missing file or bad JSON raises ``error`` naming the file."""
+def read_text(path, error=DataFormatError) -> str:
+    """The UTF-8 text of ``path`` (a leading byte-order mark, as Excel writes, is dropped).
+
+    A missing file, a folder, or bytes that are not UTF-8 raise ``error`` naming the file (and the
+    byte's position and line).
+    """
     path = Path(path)
+    if path.is_dir():
+        raise error(f"{path}: is a folder, not a file")
     try:
-        return json.loads(path.read_text())
+        raw = path.read_bytes()
     except FileNotFoundError:
         raise error(f"{path}: file not found") from None
+    try:
+        return raw.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        line = raw[:exc.start].count(b"\n") + 1
+        raise error(f"{path}: not UTF-8 text: byte 0x{raw[exc.start]:02x} at position {exc.start} (line {line}); "
+                    "save the file as UTF-8") from None
+
+
+def _no_duplicate_keys(pairs):
+    keys = [k for k, _ in pairs]
+    twice = sorted({k for k in keys if keys.count(k) > 1})
+    if twice:
+        raise ValueError(f"key(s) {twice} given twice in one object")
+    return dict(pairs)
+
+
+def read_json(path, error=DataFormatError):
+    """Parse the JSON file ``path``; a missing file, bad JSON or a key given twice raises ``error`` naming the file."""
+    text = read_text(path, error)
+    try:
+        return json.loads(text, object_pairs_hook=_no_duplicate_keys)
     except json.JSONDecodeError as exc:
         raise error(f"{path}: not valid JSON ({exc})") from None
+    except ValueError as exc:  # a duplicated key: which value was meant would be a guess
+        raise error(f"{path}: {exc}") from None
 
 
 class Table:
@@ -93,9 +123,12 @@ def read_table(path, columns, *, optional_columns=()) -> Table:
         Columns that may be absent.
     """
     path = Path(path)
+    if path.is_dir():
+        raise DataFormatError("is a folder, not a file", path)
     if not path.is_file():
         raise DataFormatError("file not found", path)
-    with path.open(newline="") as fh:
+    text = read_text(path)
+    with io.StringIO(text, newline="") as fh:
         reader = csv.reader(fh)
         try:
             header = next(reader)

@@ -74,3 +74,24 @@ def test_calibrate_rejects_bad_input(tmp_path, capsys):
     assert "unknown effect family ['gravity']" in capsys.readouterr().err
     assert main(["calibrate", str(DATA / "paper_ansys"), "--out", str(tmp_path / "o"), "--workers", "0"]) == 2
     assert "--workers must be >= 1, got 0" in capsys.readouterr().err
+    for flag, value, message in (("--folds", "1", "--folds must be >= 2 (cross-validation leaves poses out), got 1"),
+                                 ("--elements", "0", "--elements must be >= 1, got 0"),
+                                 ("--max-effects", "0", "--max-effects must be >= 1, got 0"),
+                                 ("--freq-noise", "-1", "--freq-noise must be a positive percentage, got -1.0")):
+        assert main(["calibrate", str(DATA / "paper_ansys"), "--out", str(tmp_path / "o"), flag, value]) == 2, flag
+        assert message in capsys.readouterr().err
+    assert not (tmp_path / "o").exists()  # refused before any work
+
+
+def test_a_single_pose_cannot_be_cross_validated(tmp_path, capsys):
+    import shutil
+
+    one = tmp_path / "one"
+    shutil.copytree(DATA / "paper_ansys", one)
+    lines = (one / "poses.csv").read_text().splitlines()
+    (one / "poses.csv").write_text("\n".join(lines[:2]) + "\n")
+    pose = lines[1].split(",")[0]
+    modes = (one / "modes.csv").read_text().splitlines()
+    (one / "modes.csv").write_text("\n".join([modes[0]] + [m for m in modes[1:] if m.split(",")[0] == pose]) + "\n")
+    assert main(["calibrate", str(one), "--out", str(tmp_path / "o")]) == 2
+    assert "cross-validation needs two poses or more" in capsys.readouterr().err

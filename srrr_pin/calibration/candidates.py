@@ -12,7 +12,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from ..core.effects import FAMILIES, FAMILY, FAMILY_TABLE, validate_effects
+from ..core.effects import FAMILIES, FAMILY, FAMILY_TABLE, PointMass, validate_effects
 from ..core.parameters import JOINT_NAMES, LIMBS, ROD_NAMES
 from ..errors import ModelFileError, SrrrPinError
 
@@ -40,7 +40,10 @@ class Candidate:
     template: object
 
     def effect(self, values):
-        """The effect record for parameter ``values`` (physical)."""
+        """The effect record for parameter ``values`` (physical); a tuple of records for a template that is one."""
+        if isinstance(self.template, tuple):  # one value for several records (a mass at every sensor)
+            return tuple(Candidate(self.name, self.family, self.scope, self.params, t).effect(values)
+                         for t in self.template)
         kw = {}
         vec = {}
         for p, v in zip(self.params, values):
@@ -70,8 +73,25 @@ def family_sites(family) -> list:
     return [("", "global", {})]
 
 
-def candidate_library(families=None) -> list:
-    """All candidates of the spec's families (or of ``families``), global and local."""
+def sensor_masses(sensors, m: float) -> tuple:
+    """A point mass ``m`` at every sensor: the sensors' own mass loading (empty if a sensor sits at a rod end)."""
+    out = []
+    for sensor in sensors:
+        if sensor.body == "platform":
+            out.append(PointMass("platform", m, offset=tuple(sensor.uvw)))
+        elif 0.0 < sensor.s < 1.0:
+            out.append(PointMass(sensor.body, m, s=sensor.s))
+        else:  # at a joint: a point mass there is a joint mass, not this family's
+            return ()
+    return tuple(out)
+
+
+def candidate_library(families=None, sensors=()) -> list:
+    """All candidates of the spec's families (or of ``families``), global and local.
+
+    ``point_mass`` is searched as the sensors' own mass (one m at every sensor of ``sensors``,
+    written as ``point_mass`` records); without sensors it has no candidate.
+    """
     families = list(FAMILIES) if families is None else list(families)
     unknown = [f for f in families if f not in FAMILIES]
     if unknown:
@@ -80,12 +100,31 @@ def candidate_library(families=None) -> list:
     out = []
     for name in families:
         family = FAMILY[name]
+        if family.site == "sensors":
+            template = sensor_masses(sensors, family.strengths[0].start)
+            if template:
+                out.append(Candidate("point_mass at every sensor (sensor mass loading)", name, "global",
+                                     family.strengths, template))
+            continue
         for suffix, scope, site in family_sites(family):
             out.append(Candidate(name + suffix, name, scope, family.strengths, family.template(**site)))
     return out
 
 
-def weak_effects(base_effects, families) -> tuple:
+def flat(effects) -> tuple:
+    """Effect records with the tuples of multi-record candidates unpacked."""
+    out = []
+    for e in effects:
+        out.extend(e if isinstance(e, tuple) else (e,))
+    return tuple(out)
+
+
+def _place(e):
+    """Where a point mass sits (for matching a weak record with a candidate's)."""
+    return (e.body, e.s, None if e.offset is None else tuple(e.offset))
+
+
+def weak_effects(base_effects, families, sensors=()) -> tuple:
     """Every candidate site of ``families`` at a vanishing strength, where ``base_effects`` leave it free.
 
     The screening's superset model holds these so that all candidates share one set
@@ -106,11 +145,17 @@ def weak_effects(base_effects, families) -> tuple:
     for f in rows:
         if f.site == "robot" and f.weak_record() is not None:
             out.append(f.weak_record())
+    if "point_mass" in set(families):
+        placed = {_place(e) for e in base_effects if isinstance(e, PointMass)}
+        out.extend(e for e in sensor_masses(sensors, FAMILY["point_mass"].strengths[0].weak) if _place(e) not in placed)
     return tuple(out)
 
 
 def without_covered(weak, template) -> tuple:
     """``weak`` without the vanishing-strength records the candidate ``template`` covers."""
+    if isinstance(template, tuple):  # point masses: the same places
+        places = {_place(t) for t in template}
+        return tuple(e for e in weak if not (isinstance(e, PointMass) and _place(e) in places))
     limbs = set(template.limbs()) if hasattr(template, "limbs") else None
     out = []
     for e in weak:
@@ -169,12 +214,13 @@ class Spec:
         return out
 
     def effects(self, x) -> tuple:
+        """The effect records at values ``x`` (a multi-record candidate gives several)."""
         out, i = [], 0
         for c in self.candidates:
             n = len(c.params)
             out.append(c.effect(x[i:i + n]))
             i += n
-        return tuple(out)
+        return flat(out)
 
     def x0(self) -> np.ndarray:
         return np.array([p.start for p in self.params])
@@ -200,7 +246,7 @@ class Spec:
 def conflicts(spec: Spec, candidate: Candidate) -> bool:
     """True if ``candidate`` cannot be added to ``spec`` (same joint, foot, rod or family twice)."""
     try:
-        validate_effects(spec.effects(spec.x0()) + (candidate.template,))
+        validate_effects(spec.effects(spec.x0()) + flat((candidate.template,)))
     except ModelFileError:
         return True
     return any(c.name == candidate.name for c in spec.candidates)

@@ -17,7 +17,7 @@ from ..core.assembly import assemble_difference
 from ..core.modal import frequencies_hz, solve_eigen
 from ..core.model import build_model
 from ..correlation.pairing import pair_modes
-from .candidates import conflicts, scan_values, weak_effects, without_covered
+from .candidates import conflicts, flat, scan_values, weak_effects, without_covered
 from .evaluator import Evaluator, pose_residual
 
 #: Elements per rod of the screening model (t = 1 is within 0.3 % of t = 10: enough to rank).
@@ -62,7 +62,7 @@ def screen_chunk(measured, current, library, parameters, families):
     """Scan the candidates of ``library`` on the superset model of all ``families`` (the same for every chunk)."""
     with threadpool_limits(1):
         base = current.effects()
-        weak = weak_effects(base, families)
+        weak = weak_effects(base, families, measured.sensors)
         ev = Evaluator(measured, current.spec, parameters, SCREEN_ELEMENTS, x_ref=current.x, fixed_effects=weak)
         sigma_f, sigma_s = current.sigma_f, current.sigma_s
 
@@ -90,7 +90,7 @@ def screen_chunk(measured, current, library, parameters, families):
             others = without_covered(weak, cand.template)
             best, best_values = np.inf, None
             for values in scan_values(cand, SCREEN_STEPS):
-                c = cost(base + others + (cand.effect(values),))
+                c = cost(base + others + flat((cand.effect(values),)))
                 if c < best:
                     best, best_values = c, values
             scores[cand.name] = float(1.0 - best / reference) if reference > 0 else 0.0

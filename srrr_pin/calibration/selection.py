@@ -288,7 +288,7 @@ def calibrate(measured, families=None, parameters: Parameters | None = None, ele
         raise SrrrPinError(f"cross-validation leaves poses out: it needs two folds or more (got {n_folds}) and two "
                            f"poses or more (got {len(measured.poses)})")
     parameters = parameters or Parameters()
-    library = candidate_library(families)
+    library = candidate_library(families, measured.sensors)
     unpaired = find_unpaired(measured, parameters, elements)
     if unpaired:
         drop = {}
@@ -424,15 +424,15 @@ def selected_effects_json(fit: Fit) -> list:
     out, i = [], 0
     for cand in fit.spec.candidates:
         n = len(cand.params)
-        d = effect_to_dict(cand.effect(fit.x[i:i + n]))
         std = {}
         for p, s in zip(cand.params, fit.std[i:i + n]):
             if p.index is None:
                 std[p.key] = float(s)
             else:
                 std.setdefault(p.key, [0.0, 0.0, 0.0])[p.index] = float(s)
-        d["std"] = std
-        out.append(d)
+        effect = cand.effect(fit.x[i:i + n])
+        for record in (effect if isinstance(effect, tuple) else (effect,)):
+            out.append({**effect_to_dict(record), "std": dict(std)})
         i += n
     return out
 

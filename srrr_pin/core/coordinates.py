@@ -85,6 +85,8 @@ class CoordinateLayout:
         ``(limb, rod) -> (first coordinate, count)`` of the modal coordinates of a rod
         whose interior nodes are condensed (Craig-Bampton, :mod:`srrr_pin.reductions`);
         empty for the full model.
+    rod_s : dict
+        ``(limb, rod) -> tuple`` of the node positions s that carry coordinates.
     """
 
     n: int
@@ -95,6 +97,7 @@ class CoordinateLayout:
     relative: dict
     foot_translation: dict
     rod_modes: dict = field(default_factory=dict)
+    rod_s: dict = field(default_factory=dict)
 
     def index(self, label: str) -> int:
         return self.labels.index(label)
@@ -180,7 +183,7 @@ def _build_layout(nodes_key, compliant_joints, compliant_feet, rod_modes) -> Coo
                 end = NodeLink("joint", joint_node[(limb, second_joint)])
             rod_nodes[(limb, rod)] = tuple([start, *links, end])
     return CoordinateLayout(len(labels), tuple(labels), o, rod_nodes, joint_node, relative, foot_translation,
-                            modal)
+                            modal, {k: tuple(float(x) for x in v) for k, v in nodes_s.items()})
 
 
 def skew(v) -> np.ndarray:

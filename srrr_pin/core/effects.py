@@ -19,6 +19,9 @@ assembler adds it to the same global matrices as the nominal model:
   scale the axial and torsional rigidity.  Span ends become element nodes.
 * ``material``: factors on E (G follows, nu fixed) and on the rods' density.  The
   platform's mass matrix (Eq. 47) is given directly and is not scaled.
+* ``point_mass``: a rigid mass m (kg) with isotropic rotary inertia I on a rod at s
+  (strictly inside: the point becomes an element node of its own) or on the platform
+  at ``offset`` (u, v, w); the sensors' own mass is one per sensor.
 
 ``limb`` is ``"all"`` (the default) or 1..4.  Unknown families or keys, missing
 values, negative stiffness or mass are :class:`~srrr_pin.errors.ModelFileError`.
@@ -27,6 +30,7 @@ values, negative stiffness or mass are :class:`~srrr_pin.errors.ModelFileError`.
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
@@ -44,7 +48,9 @@ class _Checked:
     """Checks and normalises the fields against the family's schema on construction."""
 
     def __post_init__(self):
-        for key, (_, kind) in FAMILY[self.family].schema.items():
+        for key, (required, kind) in FAMILY[self.family].schema.items():
+            if not required and getattr(self, key) is None:  # an optional field left out
+                continue
             value = _check(kind, getattr(self, key), f"{self.family}.{key}")
             object.__setattr__(self, key, value)
 
@@ -105,6 +111,37 @@ class RodStiffness(_Checked):
 
     def rods(self):
         return ROD_NAMES if self.rod == "all" else (self.rod,)
+
+
+@dataclass(frozen=True)
+class PointMass(_Checked):
+    """A rigid point mass with isotropic rotary inertia at a point of a rod or of the platform."""
+
+    body: str
+    m: float
+    I: float = 0.0  # noqa: E741 - the spec's name
+    s: float | None = None
+    offset: tuple | None = None
+    family: str = field(default="point_mass", init=False)
+
+    def __post_init__(self):
+        super().__post_init__()
+        if self.body == "platform":
+            if self.offset is None or self.s is not None:
+                raise ModelFileError("point_mass on the platform: give offset (u, v, w) in m, not s")
+        else:
+            if self.s is None or self.offset is not None:
+                raise ModelFileError(f"point_mass on rod {self.body}: give s in (0, 1), not offset")
+            if not 0.0 < self.s < 1.0:
+                raise ModelFileError(f"point_mass on rod {self.body}: s must lie strictly inside (0, 1) "
+                                     f"(at a joint use joint_mass), got {self.s!r}")
+
+    def rod(self):
+        """(limb, rod) of a point mass on a rod, None on the platform."""
+        if self.body == "platform":
+            return None
+        limb, rod = self.body.split(".")
+        return int(limb[4:]), rod
 
 
 @dataclass(frozen=True)
@@ -252,6 +289,12 @@ FAMILY_TABLE = (
             "span": (False, "span"), "EA_factor": (False, "positive"), "GJ_factor": (False, "positive")},
            (Strength("factor", *FACTOR),),
            "rod", "factor on a rod's EI (optionally over a span [s0, s1]), optional EA_factor, GJ_factor"),
+    Family("point_mass", PointMass,
+           {"body": (True, "body"), "m": (True, "nonneg"), "I": (False, "nonneg"), "s": (False, "positive"),
+            "offset": (False, "vec3")},
+           (Strength("m", 0.05, 1.0e-4, 5.0, sign=1, neutral=1.0e-4, weak=M_WEAK),),
+           "sensors", "rigid point mass m (kg), optional rotary inertia I, on a rod at s or on the platform at "
+           "offset; searched as the sensors' own mass (one m at every sensor)"),
     Family("material", Material,
            {"E_factor": (False, "positive"), "density_factor": (False, "positive")},
            (Strength("E_factor", 1.0, 0.3, 3.0), Strength("density_factor", 1.0, 0.3, 3.0)),
@@ -304,6 +347,10 @@ def _check(kind, value, where):
         if isinstance(value, bool) or value not in LIMBS:
             raise ModelFileError(f"{where}: limb must be 'all' or 1..4, got {value!r}")
         return int(value)
+    if kind == "body":
+        if value != "platform" and not (isinstance(value, str) and re.fullmatch(r"limb[1-4]\.(AB|BC|CD)", value)):
+            raise ModelFileError(f"{where}: body must be 'platform' or limb<1-4>.<AB|BC|CD>, got {value!r}")
+        return value
     if kind == "vec3":
         if not isinstance(value, (list, tuple)) or len(value) != 3:
             raise ModelFileError(f"{where}: must be a list of three numbers (m), got {value!r}")
@@ -345,7 +392,8 @@ def effect_to_dict(effect) -> dict:
     d = asdict(effect)
     out = {"family": d.pop("family")}
     for k, v in d.items():
-        out[k] = list(v) if isinstance(v, tuple) else v
+        if v is not None:  # an optional field left out stays out (point_mass: s or offset)
+            out[k] = list(v) if isinstance(v, tuple) else v
     return out
 
 
@@ -368,6 +416,8 @@ def validate_effects(effects) -> tuple:
             keys = [(e.family, limb) for limb in e.limbs()]
         elif isinstance(e, Material):
             keys = [(e.family,)]
+        elif isinstance(e, PointMass):
+            keys = [(e.family, e.body, e.s if e.offset is None else tuple(e.offset))]
         elif isinstance(e, RodStiffness):
             for limb in e.limbs():
                 for rod in e.rods():
@@ -407,6 +457,11 @@ def rod_breakpoints(effects, limb: int, rod: str) -> set:
     """Span ends of ``rod_stiffness`` effects on this rod: they become element nodes."""
     return {s for e in effects if isinstance(e, RodStiffness) and limb in e.limbs() and rod in e.rods()
             for s in e.span}
+
+
+def point_mass_nodes(effects, limb: int, rod: str) -> tuple:
+    """Positions s of ``point_mass`` effects on this rod: they become element nodes, sorted."""
+    return tuple(sorted({e.s for e in effects if isinstance(e, PointMass) and e.rod() == (limb, rod)}))
 
 
 def element_factors(effects, limb: int, rod: str, nodes_s) -> np.ndarray:
@@ -453,4 +508,15 @@ def effect_terms(effect, layout, geometry) -> list:
     elif isinstance(effect, Payload):
         arm = geometry.rotation @ np.asarray(effect.offset)  # p - o in world axes
         terms.append(("M", effect.m * np.eye(3), rigid_map(layout, arm, rows_wanted=3)))
+    elif isinstance(effect, PointMass):
+        C = np.diag([effect.m] * 3 + [effect.I] * 3)
+        if effect.body == "platform":
+            terms.append(("M", C, rigid_map(layout, geometry.rotation @ np.asarray(effect.offset))))
+        else:
+            key = effect.rod()
+            k = int(np.argmin(np.abs(np.asarray(layout.rod_s[key]) - effect.s)))
+            link = layout.rod_nodes[key][k]
+            if abs(layout.rod_s[key][k] - effect.s) > 1e-12 or link.kind != "own":
+                raise AssertionError(f"point mass at s = {effect.s} of {effect.body} has no node of its own")
+            terms.append(("M", C, selection(layout, link.index, 6)))
     return terms

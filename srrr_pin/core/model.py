@@ -33,6 +33,7 @@ from .effects import (
     effect_to_dict,
     element_factors,
     material_factors,
+    point_mass_nodes,
     rod_breakpoints,
     validate_effects,
 )
@@ -229,9 +230,13 @@ def _sections(p: Parameters, factors: np.ndarray, e_factor: float, rho_factor: f
 
 
 @lru_cache(maxsize=4096)
-def _rod_model(p: Parameters, limb: int, rod: str, t: int, mass: str, rod_effects: tuple, material: tuple) -> RodModel:
-    """One rod's discretisation and matrices; cached, since calibration rebuilds models often."""
-    s = rod_nodes(t, rod_breakpoints(rod_effects, limb, rod))
+def _rod_model(p: Parameters, limb: int, rod: str, t: int, mass: str, rod_effects: tuple, material: tuple,
+               extra_nodes: tuple = ()) -> RodModel:
+    """One rod's discretisation and matrices; cached, since calibration rebuilds models often.
+
+    ``extra_nodes``: positions s that must be nodes (where point masses sit).
+    """
+    s = rod_nodes(t, rod_breakpoints(rod_effects, limb, rod) | set(extra_nodes))
     sections = _sections(p, element_factors(rod_effects, limb, rod, s), *material)
     length = p.rod_length(rod)
     K, M = rod_matrices(s, length, sections, mass)
@@ -266,7 +271,8 @@ def build_model(parameters: Parameters | None = None, effects=(), elements_per_r
     rods = {}
     for limb, rod in ROD_ORDER:
         rod_effects = tuple(e for e in effects if isinstance(e, RodStiffness) and limb in e.limbs() and rod in e.rods())
-        rods[(limb, rod)] = _rod_model(p, limb, rod, int(elements_per_rod), mass, rod_effects, material)
+        rods[(limb, rod)] = _rod_model(p, limb, rod, int(elements_per_rod), mass, rod_effects, material,
+                                       point_mass_nodes(effects, limb, rod))
     layout = build_layout({k: r.nodes_s for k, r in rods.items()}, compliant_joints(effects), compliant_feet(effects))
     return Model(p, effects, int(elements_per_rod), mass, build_pinocchio_model(p), rods, layout)
 

@@ -15,6 +15,7 @@ Effects are built the way an FE analyst would build them:
 * joint mass: nodal mass (m, m, m, I, I, I), at A on a node rigidly linked to o;
 * foot compliance: a ``zeroLength`` element to a fixed ground node, x, y, z springs;
 * payload: a node rigidly linked to o carrying a translational nodal mass;
+* point mass: a nodal mass (m, m, m, I, I, I) at the rod node at s, or on a node rigidly linked to o;
 * rod stiffness: per element section values; OpenSees ties the rotary inertia to
   the section (rho / A * I), so a second, massive element of negligible stiffness
   (E scaled by :data:`CARRIER_SCALE`) with the nominal section and the same shear
@@ -39,6 +40,7 @@ from ..core.effects import (
     JointCompliance,
     JointMass,
     Payload,
+    PointMass,
     element_factors,
     material_factors,
 )
@@ -242,6 +244,17 @@ def opensees_modes(geometry, nodes_s: dict, parameters: Parameters | None = None
     for e in effects:
         if isinstance(e, Payload):
             ops.mass(rigid(o + R @ np.asarray(e.offset)), e.m, e.m, e.m, 0.0, 0.0, 0.0)
+        elif isinstance(e, PointMass):
+            if e.body == "platform":
+                host = rigid(o + R @ np.asarray(e.offset))
+            else:  # the rod node at s (the model puts one there)
+                limb, rod = e.rod()
+                s_nodes = np.asarray(nodes_s[(limb, rod)])
+                k = int(np.argmin(np.abs(s_nodes - e.s)))
+                if abs(s_nodes[k] - e.s) > 1e-12:
+                    raise ValueError(f"point mass at s = {e.s} of {e.body}: no node there")
+                host = node_tags[(limb, rod, k)]
+            ops.mass(host, e.m, e.m, e.m, e.I, e.I, e.I)
 
     for n, (a, b, k) in enumerate(links):
         xa, xb = np.array(ops.nodeCoord(node_tags[a])), np.array(ops.nodeCoord(node_tags[b]))

@@ -88,3 +88,17 @@ def test_an_effect_in_no_family_is_not_explained_and_is_localised():
     top_sensor = next(iter(pattern["sensors"]))
     assert top_sensor[:2] in ("l1", "l3"), pattern["sensors"]  # seen: l1cd, l1bc first
     assert any(("limb 1" in c["candidate"] or "limb 3" in c["candidate"]) for c in pattern["closest"][:2])
+
+
+def test_the_sensors_own_mass():
+    """About 0.12 kg at every sensor of sensors.csv: one candidate, written as point_mass records."""
+    from srrr_pin.calibration.candidates import sensor_masses
+    from srrr_pin.references.synthetic import DEFAULT_SENSORS
+
+    truth, _, result = _run(sensor_masses(DEFAULT_SENSORS, 0.12), seed=10)
+    assert [c.name for c in result.selected.spec.candidates] == ["point_mass at every sensor (sensor mass loading)"]
+    records = selected_effects_json(result.selected)
+    assert len(records) == len(DEFAULT_SENSORS) and all(r["family"] == "point_mass" for r in records)
+    assert records[0]["m"] == pytest.approx(0.12, rel=0.05)  # seen: 0.1229 +- 0.0012
+    assert result.explained, result.message
+    assert _heldout_error(result_model(result), truth) < 0.15  # seen: 0.050 %

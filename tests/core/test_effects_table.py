@@ -7,6 +7,8 @@ import pytest
 from srrr_pin import ModelFileError
 from srrr_pin.calibration.candidates import candidate_library, strength_path, weak_effects
 from srrr_pin.core.effects import FAMILIES, FAMILY_TABLE, effect_from_dict, family_table_markdown
+from srrr_pin.io.measured import Sensor
+from srrr_pin.references.synthetic import DEFAULT_SENSORS
 
 DOCS = Path(__file__).resolve().parents[2] / "docs" / "effects.md"
 
@@ -16,14 +18,15 @@ def test_docs_show_the_table_as_the_code_holds_it():
 
 
 def test_every_family_of_the_table_has_candidates_with_its_bounds():
-    library = candidate_library()
+    library = candidate_library(sensors=DEFAULT_SENSORS)
     assert [f.name for f in FAMILY_TABLE] == list(FAMILIES)
     for family in FAMILY_TABLE:
         cands = [c for c in library if c.family == family.name]
         assert cands and all(c.params == family.strengths for c in cands)
-        for c in cands:  # the template is the record at the start values
-            assert [getattr(c.template, p.key) if p.index is None else getattr(c.template, p.key)[p.index]
-                    for p in c.params] == [p.start for p in c.params]
+        for c in cands:  # the template is the record (or records) at the start values
+            for t in (c.template if isinstance(c.template, tuple) else (c.template,)):
+                assert [getattr(t, p.key) if p.index is None else getattr(t, p.key)[p.index]
+                        for p in c.params] == [p.start for p in c.params]
         for p in family.strengths:
             assert p.lower < p.start < p.upper or (not p.log and p.lower <= p.start <= p.upper)
             assert p.lower <= p.neutral <= p.upper
@@ -33,7 +36,7 @@ def test_the_site_counts_follow_the_spec():
     counts = {f: sum(c.family == f for c in candidate_library([f])) for f in FAMILIES}
     # per joint A, B, C: all limbs + each of 4; per foot: all + 4; per rod AB, BC, CD: all + 4; robot: 1
     assert counts == {"joint_compliance": 15, "joint_mass": 15, "foot_compliance": 5, "payload": 1,
-                      "rod_stiffness": 15, "material": 1}
+                      "rod_stiffness": 15, "point_mass": 0, "material": 1}  # point_mass: only with sensors
 
 
 def test_strength_paths_start_where_the_effect_vanishes():
@@ -57,3 +60,14 @@ def test_weak_effects_cover_every_free_site_once():
 def test_the_schema_is_the_table_s():
     with pytest.raises(ModelFileError, match="unknown key"):
         effect_from_dict({"family": "payload", "m": 1.0, "offset": [0, 0, 0], "k": 3})
+
+
+def test_the_sensors_own_mass_is_one_candidate_with_a_mass_at_every_sensor():
+    (cand,) = [c for c in candidate_library(["point_mass"], DEFAULT_SENSORS)]
+    records = cand.effect([0.12])
+    assert len(records) == len(DEFAULT_SENSORS) and all(r.m == 0.12 for r in records)
+    assert {r.body for r in records} == {s.body for s in DEFAULT_SENSORS}
+    assert len(weak_effects((), ["point_mass"], DEFAULT_SENSORS)) == len(DEFAULT_SENSORS)
+    # a sensor at a rod's end sits at a joint: that is a joint mass, so no such candidate
+    at_joint = (Sensor("j", "limb1.BC", 0.0, None),)
+    assert candidate_library(["point_mass"], DEFAULT_SENSORS[:2] + at_joint) == []

@@ -17,6 +17,7 @@ from srrr_pin import (
     named_pose,
     set_pose,
 )
+from srrr_pin.core.effects import PointMass
 from srrr_pin.core.interpolation import rod_displacements
 from srrr_pin.references.opensees import reference_modes
 
@@ -59,6 +60,9 @@ EFFECTS = {
     "material": [Material(0.9, 1.1)],
     "combination": [JointCompliance("B", 8.0e4), JointMass("C", 0.7, 1e-3), FootCompliance(1.5e7, 4e6),
                     Payload(1.0, (0.0, 0.1, 0.05))],
+    # a point between element nodes becomes a node (s = 0.37 at t = 10), and one on the platform
+    "point_mass_rod": [PointMass("limb2.CD", 0.8, 1.0e-3, s=0.37), PointMass("limb4.BC", 0.5, s=0.5)],
+    "point_mass_platform": [PointMass("platform", 1.5, 2.0e-3, offset=(0.2, -0.1, 0.03))],
 }
 
 

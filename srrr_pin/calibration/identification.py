@@ -13,7 +13,9 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 from scipy.optimize import least_squares, lsq_linear
+from threadpoolctl import threadpool_limits
 
+from ..core.parameters import Parameters
 from .candidates import Spec, strength_path
 from .evaluator import Evaluator, Metrics, Weights, metrics, pooled_metrics
 
@@ -249,3 +251,31 @@ def cross_validate(ev: Evaluator, full: Fit, folds, refit: str = "gauss-newton")
         n_s += m.n_s
         n_c += m.n_c
     return pooled_metrics(per_pose, sse_s, n_f, n_s, n_c)
+
+
+@dataclass(frozen=True)
+class Problem:
+    """What every fit of one calibration shares: the data, the nominal robot, the model size, the folds."""
+
+    measured: object
+    parameters: Parameters
+    elements: int
+    folds: list
+
+
+@dataclass(frozen=True)
+class FitJob:
+    """One spec to fit, from given start values (physical; ``x_ref`` of the evaluator)."""
+
+    spec: Spec
+    start: np.ndarray | None = None
+
+
+def evaluate(problem: Problem, job: FitJob) -> Fit:
+    """Fit ``job.spec`` on every pose from ``job.start`` and cross-validate it."""
+    with threadpool_limits(1):
+        ev = Evaluator(problem.measured, job.spec, problem.parameters, problem.elements, x_ref=job.start)
+        fit = fit_spec(ev, n_new=0)
+        fit.cv = cross_validate(ev, fit, problem.folds)
+        fit.cv_score = fit.cv.log_likelihood_score()
+    return fit

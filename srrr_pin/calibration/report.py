@@ -78,6 +78,7 @@ def summary_dict(result: CalibrationResult) -> dict:
         "message": result.message,
         "unpaired": [{k: v for k, v in u.items() if k != "index"} for u in result.unpaired],
         "residual_pattern": result.residual_pattern,
+        "localisation": result.localisation,
         "noise": result.noise,
         "candidates": candidates_table(result),
         "bic": {"before": nom.bic, "after": sel.bic},
@@ -245,6 +246,11 @@ def _markdown(result: CalibrationResult, summary: dict, figures) -> str:
                   "mount.  They are left out of the fit, not forced onto a model mode.", "",
                   "| pose | mode | frequency (Hz) | best MAC |", "| --- | --- | --- | --- |"]
         lines += [f"| {u['pose']} | {u['mode']} | {u['freq_hz']:.3f} | {u['best_mac']:.3f} |" for u in s["unpaired"]]
+    for loc in s["localisation"]:
+        where = "kept the whole rod" if loc["span"] is None else f"span [{loc['span'][0]:g}, {loc['span'][1]:g}]"
+        lines += ["", f"Localised `{loc['candidate']}`: {where}; spans consistent with the data start in "
+                  f"[{loc['s0_range'][0]:g}, {loc['s0_range'][1]:g}] and end in [{loc['s1_range'][0]:g}, "
+                  f"{loc['s1_range'][1]:g}] ({loc['scanned']} spans scanned, {loc['fitted']} fitted)."]
     pattern = s["residual_pattern"]
     lines += ["", "## Where the residual lives", "",
               "Poses by cross-validated frequency RMS (%): "

@@ -29,7 +29,8 @@ from ..correlation.pairing import UNPAIRED_MAC, unpaired_modes
 from ..errors import SrrrPinError
 from .candidates import Spec, candidate_library, conflicts, family_blocks
 from .evaluator import Evaluator
-from .identification import Fit, cross_validate, cv_folds, fit_spec
+from .identification import Fit, FitJob, Problem, cv_folds, evaluate
+from .localisation import localise
 from .screening import screen
 from .verdict import noise_levels, residual_pattern, verdict
 
@@ -52,34 +53,6 @@ MAX_EFFECTS = 6
 #: Elements per rod of the calibration model: t = 2 is within 0.06 % of t = 10 in f1-f6
 #: (below the usual 0.3 % measurement noise) at a third of the cost of t = 3.
 CALIBRATION_ELEMENTS = 2
-
-
-@dataclass(frozen=True)
-class Problem:
-    """What every fit of one calibration shares: the data, the nominal robot, the model size, the folds."""
-
-    measured: object
-    parameters: Parameters
-    elements: int
-    folds: list
-
-
-@dataclass(frozen=True)
-class FitJob:
-    """One spec to fit, from given start values (physical; ``x_ref`` of the evaluator)."""
-
-    spec: Spec
-    start: np.ndarray | None = None
-
-
-def evaluate(problem: Problem, job: FitJob) -> Fit:
-    """Fit ``job.spec`` on every pose from ``job.start`` and cross-validate it."""
-    with threadpool_limits(1):
-        ev = Evaluator(problem.measured, job.spec, problem.parameters, problem.elements, x_ref=job.start)
-        fit = fit_spec(ev, n_new=0)
-        fit.cv = cross_validate(ev, fit, problem.folds)
-        fit.cv_score = fit.cv.log_likelihood_score()
-    return fit
 
 
 class Runner:
@@ -238,6 +211,8 @@ class CalibrationResult:
         Measured modes that resemble no model mode (:func:`find_unpaired`), left out of the fit.
     residual_pattern : dict
         Where what remains lives (:func:`~srrr_pin.calibration.verdict.residual_pattern`).
+    localisation : list of dict
+        The spans searched for whole-rod stiffness factors (:func:`~srrr_pin.calibration.localisation.localise`).
     """
 
     nominal: Fit
@@ -255,6 +230,7 @@ class CalibrationResult:
     folds: list = field(default_factory=list)
     unpaired: list = field(default_factory=list)
     residual_pattern: dict = field(default_factory=dict)
+    localisation: list = field(default_factory=list)
 
 
 def calibrate(measured, families=None, parameters: Parameters | None = None, elements: int = CALIBRATION_ELEMENTS,
@@ -300,7 +276,7 @@ def calibrate(measured, families=None, parameters: Parameters | None = None, ele
         runner = Runner(workers)
         bar = _progress_bar() if progress else None
         try:
-            nominal, selected, fits, screening = _search(problem, library, max_effects, runner, bar)
+            nominal, selected, fits, screening, located = _search(problem, library, max_effects, runner, bar)
         finally:
             runner.close()
             if bar:
@@ -311,7 +287,7 @@ def calibrate(measured, families=None, parameters: Parameters | None = None, ele
     explained, message = verdict(nominal, selected, noise, pattern, unpaired)
     return CalibrationResult(nominal, selected, fits, screening, noise, explained, message,
                              time.perf_counter() - t0, parameters, elements, library, measured, problem.folds,
-                             unpaired, pattern)
+                             unpaired, pattern, located)
 
 
 def find_unpaired(measured, parameters, elements: int, mac_min: float = UNPAIRED_MAC) -> list:
@@ -349,11 +325,11 @@ def _progress_bar():
 
 
 def _search(problem: Problem, library, max_effects: int, runner: Runner, bar):
-    """Forward steps then the backward pass; returns (nominal, selected, fits, screening)."""
+    """Forward steps then the backward pass; returns (nominal, selected, fits, screening, localisation)."""
     nominal = evaluate(problem, FitJob(Spec()))
     if bar:
         bar.update(1)
-    current, fits, screening = nominal, [], []
+    current, fits, screening, located = nominal, [], [], []
     for step in range(1, max_effects + 1):
         if len(current.spec.candidates) >= max_effects:
             break
@@ -365,8 +341,13 @@ def _search(problem: Problem, library, max_effects: int, runner: Runner, bar):
         if taken is None:
             break
         current = taken
+        # a whole-rod stiffness factor may stand for a local defect: search its span before going on
+        current, span_fits, found = localise(problem, current, runner,
+                                             lambda jobs: runner.fits(problem, jobs, _tick(bar, len(jobs))), ACCEPT_CV)
+        fits.extend((step, f) for f in span_fits)
+        located.extend(found)
     current = _backward(problem, current, fits, runner)
-    return nominal, current, fits, screening
+    return nominal, current, fits, screening, located
 
 
 def _forward_step(problem: Problem, library, current: Fit, step: int, max_effects: int, runner: Runner, bar):

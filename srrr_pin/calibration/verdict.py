@@ -29,7 +29,7 @@ def repeated_pair_noise(measured, fit: Fit) -> float | None:
     return float(np.sqrt(np.mean(np.square(splits)) / 2.0))
 
 
-def scatter_noise(fit: Fit, min_dof: int = 5) -> float | None:
+def scatter_noise(fit: Fit, min_dof: int = 5, with_dof: bool = False):
     """Relative frequency noise from the scatter of each model mode's error over the poses.
 
     A systematic error the model leaves (an effect it lacks) moves a mode's frequency the
@@ -46,8 +46,9 @@ def scatter_noise(fit: Fit, min_dof: int = 5) -> float | None:
     groups = [np.asarray(v) for v in by_mode.values() if len(v) > 1]
     dof = sum(g.size - 1 for g in groups)
     if dof < min_dof:
-        return None
-    return float(np.sqrt(sum(float(np.sum((g - g.mean()) ** 2)) for g in groups) / dof))
+        return (None, dof) if with_dof else None
+    sigma = float(np.sqrt(sum(float(np.sum((g - g.mean()) ** 2)) for g in groups) / dof))
+    return (sigma, dof) if with_dof else sigma
 
 
 def noise_levels(measured, selected: Fit, given_pct: float | None = None) -> dict:
@@ -71,8 +72,9 @@ def noise_levels(measured, selected: Fit, given_pct: float | None = None) -> dic
     rp = repeated_pair_noise(measured, selected)
     if rp is not None:
         noise["repeated_pairs_freq_pct"] = 100 * rp
-    scatter = scatter_noise(selected)
+    scatter, dof = scatter_noise(selected, with_dof=True)
     noise["scatter_freq_pct"] = None if scatter is None else 100 * scatter
+    noise["scatter_dof"] = dof
     if given_pct is not None:
         noise["reference_freq_pct"], noise["reference"] = given_pct, "given"
     elif rp is not None:
@@ -123,6 +125,11 @@ def _frequency_verdict(nominal: Fit, selected: Fit, noise: dict):
     said = "" if source != "estimated" else (", estimated from the scatter of each mode's error over the poses: "
                                              "the data have no repeated pairs and no noise level was given")
     limit = 2.0 * noise_pct
+    if source == "estimated":
+        # the estimate is the in-sample scatter itself: what is left out of the fit may exceed it only by the
+        # parameters' share and the estimate's own uncertainty (two standard errors), not by a factor of 2
+        n = selected.cv.n_f
+        limit = noise_pct * np.sqrt(1.0 + selected.n_params / n) * (1.0 + 2.0 / np.sqrt(2.0 * noise["scatter_dof"]))
     if not selected.spec.candidates:
         if cv <= limit:
             return True, (f"no effect needed: the residual (frequency RMS {cv:.3g} %) is at the noise level "

@@ -102,3 +102,22 @@ def test_the_sensors_own_mass():
     assert records[0]["m"] == pytest.approx(0.12, rel=0.05)  # seen: 0.1229 +- 0.0012
     assert result.explained, result.message
     assert _heldout_error(result_model(result), truth) < 0.15  # seen: 0.050 %
+
+
+def test_a_stiffness_loss_over_part_of_one_rod_is_found_on_that_rod_and_localised():
+    """EI x 0.3 over the first 30 % of limb 2's BC (from B).  Once answered with five records on other
+    rods.  The span search puts it next to B on that limb: the span that ends where the loss ends,
+    and what the coarse modal data cannot tell apart from it (part of the loss on AB next to B)."""
+    from srrr_pin import RodStiffness
+
+    truth = build_model(effects=(RodStiffness("BC", 0.3, limb=2, span=(0.0, 0.3)),), elements_per_rod=10)
+    data = synthesize(truth, TRAIN, seed=11, source="opensees")
+    result = calibrate(data, progress=False, workers=1)
+    cands = result.selected.spec.candidates
+    assert result.selected.spec.families == ["rod_stiffness"] and len(cands) <= 2, result.message
+    assert all(c.template.limb == 2 for c in cands)  # the right limb
+    bc = next(c for c in cands if c.template.rod == "BC")  # seen: span [0.2, 0.3], factor 0.16
+    assert bc.template.span[0] < 0.3 and bc.template.span[1] == pytest.approx(0.3, abs=0.1)
+    located = {loc["candidate"]: loc for loc in result.localisation}
+    assert located["rod_stiffness limb 2 BC"]["span"] is not None
+    assert _heldout_error(result_model(result), truth) < 0.2  # seen: 0.110 % (whole-rod answer: 1.02 %)

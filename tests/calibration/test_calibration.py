@@ -204,3 +204,16 @@ def test_scatter_noise_sees_noise_not_a_mode_s_offset():
     assert 100 * scatter_noise(fit) == pytest.approx(0.3, rel=0.2)  # 66 degrees of freedom
     one = SimpleNamespace(train=SimpleNamespace(per_pose={"P0": per_pose["P0"]}))
     assert scatter_noise(one) is None  # one pose: no scatter to see
+
+
+def test_span_candidates_cover_the_rod_on_a_grid():
+    from srrr_pin.calibration.candidates import Spec, candidate_library
+    from srrr_pin.calibration.localisation import SPAN_LENGTHS, span_candidates, with_candidate
+
+    whole = next(c for c in candidate_library(["rod_stiffness"]) if c.name == "rod_stiffness limb 2 BC")
+    spans = span_candidates(whole)
+    assert len(spans) == sum(int(round((1.0 - L) / 0.1)) + 1 for L in SPAN_LENGTHS)  # 10 + 9 + 8 + 6
+    assert {tuple(c.template.span) for c in spans} >= {(0.0, 0.3), (0.7, 1.0), (0.5, 1.0), (0.0, 0.1)}
+    assert all(c.template.limb == 2 and c.template.rod == "BC" and c.params == whole.params for c in spans)
+    spec = with_candidate(Spec((whole,)), 0, spans[3])
+    assert spec.candidates == (spans[3],) and len(spec.params) == 1

@@ -101,8 +101,10 @@ def verdict(nominal: Fit, selected: Fit, noise: dict, pattern: dict | None = Non
     """
     explained, message = _frequency_verdict(nominal, selected, noise)
     outliers = (pattern or {}).get("shape_outliers", [])
+    worst = ", ".join(f"{o['pose']} mode {o['mode']} (MAC {o['mac']:.3f})" for o in outliers[:3])
+    if outliers and not explained:
+        message += f"; and {len(outliers)} measured shape(s) beyond their noise ({worst})"
     if explained and outliers:
-        worst = ", ".join(f"{o['pose']} mode {o['mode']} (MAC {o['mac']:.3f})" for o in outliers[:3])
         model = selected.spec.name if selected.spec.candidates else "the nominal model (no effect selected)"
         explained = False
         message = (f"not explained: {model} leaves the frequencies at the noise level (cross-validated RMS "

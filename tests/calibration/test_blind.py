@@ -73,15 +73,16 @@ def test_messy_data_drives_at_one_percent_noise_with_spurious_and_missing_modes(
 
 
 def test_an_effect_in_no_family_is_not_explained_and_is_localised():
-    """An axial spring between the knees of limbs 1 and 3: no family describes it.  The frequencies
-    alone look like noise (the data have no repeated pairs, so the noise level is estimated); the
-    shapes do not.  The verdict says so and points at limbs 1 and 3."""
+    """An axial spring between the knees of limbs 1 and 3: no family describes it.  The data have no
+    repeated pairs, so the noise level is estimated (the scatter of each mode's error over the poses,
+    which the missing spring inflates); shapes beyond their noise are the other witness.  The verdict
+    says "not explained" and points at limbs 1 and 3."""
     truth = build_model(elements_per_rod=4)
     data = synthesize(truth, TRAIN, seed=9, source="opensees",
                       truth_options={"links": [((1, "CD", 0), (3, "CD", 0), 3.0e7)]})
     result = calibrate(data, progress=False, workers=1)
     assert result.explained is False, result.message
-    assert result.message.startswith("not explained") and "shape" in result.message
+    assert "measured shape(s) beyond their noise" in result.message
     assert result.noise["reference"] == "estimated"
     pattern = result.residual_pattern
     assert len(pattern["shape_outliers"]) >= 3  # seen: 5, MAC 0.65 to 0.88

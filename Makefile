@@ -45,7 +45,7 @@ demo: install
 
 test: install-test
 	$(BIN)/ruff check srrr_pin tests bench notebooks
-	OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 $(BIN)/python -m pytest -n 2
+	OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 $(BIN)/python -m pytest -n 2 --dist worksteal
 
 lint: install-test
 	$(BIN)/ruff check srrr_pin tests bench notebooks

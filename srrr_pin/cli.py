@@ -373,7 +373,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_reductions)
 
     p = sub.add_parser("sweep", help="a design study on Dask: designs x a workspace grid or a pose file",
-                       description="Runs every design of SPEC.json (see srrr_pin.sweep) as a Dask task. "
+                       description="Runs every design of SPEC.json (see srrr_pin.studies.sweep) as a Dask task. "
                                    "Exit status 0: all designs solved; 1: some failed (their errors in "
                                    "DIR/designs.json, the others' results kept); 2: bad input.")
     p.add_argument("spec", type=Path, metavar="SPEC.json", help="the sweep specification")

@@ -9,7 +9,7 @@ rows of Gamma_{i,j}, Eqs. 30-42), the rigid platform (Eqs. 22-23, 43), and the
 springs and masses of the effects.
 
 How it is computed (the same for every variant): a Gamma is a
-:class:`~srrr_pin.coordinates.LocalMap`, its values on the few coordinates it
+:class:`~srrr_pin.core.coordinates.LocalMap`, its values on the few coordinates it
 touches (a scipy sparse Gamma is accepted too).  Terms with equal shapes are
 stacked and their ``V^T C V`` computed in one batched product; the blocks are
 summed into the global matrix through a sparsity pattern that depends only on
@@ -17,7 +17,7 @@ which coordinates each term touches, so it is computed once per model and then
 reused at every pose (:data:`PATTERN_CACHE_SIZE` patterns are kept); K, M
 (and H) are assembled in one pass (:func:`assemble_many`).  The
 pose-independent structure of the rod maps and the stacked rod matrices are kept
-in ``data.assembly_plan`` (built at the first assembly of a :class:`~srrr_pin.model.Data`).
+in ``data.assembly_plan`` (built at the first assembly of a :class:`~srrr_pin.core.model.Data`).
 """
 
 from __future__ import annotations
@@ -61,7 +61,7 @@ def _cached(cache: OrderedDict, key, build):
 
 
 def as_local_map(gamma) -> LocalMap:
-    """A term's Gamma as a :class:`~srrr_pin.coordinates.LocalMap` (scipy sparse or dense accepted)."""
+    """A term's Gamma as a :class:`~srrr_pin.core.coordinates.LocalMap` (scipy sparse or dense accepted)."""
     if isinstance(gamma, LocalMap):
         return gamma
     G = sp.csc_matrix(gamma)
@@ -226,7 +226,7 @@ def assemble_terms(terms, n: int, dense: bool = False):
     Parameters
     ----------
     terms : iterable of (C, Gamma)
-        C dense (k, k), symmetric; Gamma a :class:`~srrr_pin.coordinates.LocalMap`
+        C dense (k, k), symmetric; Gamma a :class:`~srrr_pin.core.coordinates.LocalMap`
         or scipy sparse, shape (k, n).  A batch of g terms of equal shapes may be
         given as one: C (g, k, k) with a LocalMap of values (g, k, c) and cols (g, c).
     n : int
@@ -242,7 +242,7 @@ def assemble_terms(terms, n: int, dense: bool = False):
 
 
 def rod_row_offsets(model) -> dict:
-    """First row of each rod's nodes in :func:`~srrr_pin.coordinates.rod_gamma`."""
+    """First row of each rod's nodes in :func:`~srrr_pin.core.coordinates.rod_gamma`."""
     offsets, base = {}, 0
     for key in ROD_ORDER:
         offsets[key] = base
@@ -330,7 +330,7 @@ def batched_terms(model, data, geometry=None) -> list:
     to all rod node DOFs in world axes, built when first used).
 
     ``geometry`` (default ``data.geometry``) may be a batch of poses
-    (:func:`~srrr_pin.kinematics.stack_geometries`): the maps, the platform mass and
+    (:func:`~srrr_pin.core.kinematics.stack_geometries`): the maps, the platform mass and
     pose-dependent effect terms then have a leading pose axis (see
     :func:`assemble_many`), and ``data.rod_gamma`` is left alone.
     """
@@ -371,7 +371,7 @@ def structure_terms(model, data) -> list:
     """All terms ``(matrix, C, Gamma)`` of the robot at the pose set in ``data``, one per rod and matrix.
 
     ``matrix`` is ``'K'`` or ``'M'``, and ``'H'`` for the residual-flexibility terms of
-    condensed rods (:mod:`srrr_pin.reductions`); rods come grouped by shape, each
+    condensed rods (:mod:`srrr_pin.studies.reductions`); rods come grouped by shape, each
     with its matrix in rod axes and its map to rod axes (see :func:`batched_terms`).
     Also keeps the values of ``data.rod_gamma``.
     """
@@ -393,7 +393,7 @@ def assemble_matrices(model, data, names=("K", "M"), dense: bool = False, geomet
     Parameters
     ----------
     geometry : LimbGeometry, optional
-        A batch of P poses (:func:`~srrr_pin.kinematics.stack_geometries`) instead of
+        A batch of P poses (:func:`~srrr_pin.core.kinematics.stack_geometries`) instead of
         ``data.geometry``; needs ``dense``.
 
     Returns

@@ -83,7 +83,7 @@ class CoordinateLayout:
         ``limb -> first coordinate`` of a compliant foot's translations.
     rod_modes : dict
         ``(limb, rod) -> (first coordinate, count)`` of the modal coordinates of a rod
-        whose interior nodes are condensed (Craig-Bampton, :mod:`srrr_pin.reductions`);
+        whose interior nodes are condensed (Craig-Bampton, :mod:`srrr_pin.studies.reductions`);
         empty for the full model.
     rod_s : dict
         ``(limb, rod) -> tuple`` of the node positions s that carry coordinates.
@@ -201,7 +201,7 @@ def skew(v) -> np.ndarray:
 class LocalMap:
     """A coordinate map Gamma, shape (k, n), kept on its non-zero columns: ``Gamma[:, cols] = values``.
 
-    The generic assembler (:func:`srrr_pin.assembly.assemble_terms`) works on these:
+    The generic assembler (:func:`srrr_pin.core.assembly.assemble_terms`) works on these:
     the term ``Gamma^T C Gamma`` only touches ``cols``.
 
     Attributes
@@ -213,7 +213,7 @@ class LocalMap:
         Number of coordinates.
 
     A batch of g maps of equal shapes (one term each, see
-    :func:`~srrr_pin.assembly.assemble_terms`) has ``cols`` (g, c) and ``values``
+    :func:`~srrr_pin.core.assembly.assemble_terms`) has ``cols`` (g, c) and ``values``
     (g, k, c); :meth:`toarray` and :meth:`tocsr` are for single maps.
     """
 
@@ -421,7 +421,7 @@ def rod_map_values(plan: RodMapPlan, geometry) -> np.ndarray:
     Returns
     -------
     ndarray, shape (F,) or (P, F)
-        (P, F) for a batch of P poses (:func:`~srrr_pin.kinematics.stack_geometries`).
+        (P, F) for a batch of P poses (:func:`~srrr_pin.core.kinematics.stack_geometries`).
     """
     batch = geometry.origin.shape[:-1]
     flat = np.repeat(plan.constant[None], int(np.prod(batch, dtype=int)), axis=0).reshape(batch + (-1,))

@@ -480,7 +480,7 @@ def effect_terms(effect, layout, geometry) -> list:
     """Contributions ``(matrix, C, Gamma)`` of one effect at a pose.
 
     ``matrix`` is ``'K'`` or ``'M'``; the effect adds ``Gamma^T C Gamma`` to it
-    (``C`` dense (k, k), ``Gamma`` a :class:`~srrr_pin.coordinates.LocalMap`, shape (k, n)).
+    (``C`` dense (k, k), ``Gamma`` a :class:`~srrr_pin.core.coordinates.LocalMap`, shape (k, n)).
     With a batch of poses in ``geometry`` (leading axis P), pose-dependent maps have
     values of shape (P, k, c).  Effects that change the rods
     (``rod_stiffness``, ``material``) act on the element sections instead and

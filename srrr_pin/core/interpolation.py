@@ -98,7 +98,7 @@ def sensor_matrix(model, data, sensors) -> np.ndarray:
     Parameters
     ----------
     sensors : sequence of Sensor
-        (:class:`srrr_pin.measured.Sensor`).
+        (:class:`srrr_pin.io.measured.Sensor`).
 
     Returns
     -------

@@ -67,7 +67,7 @@ class RodModel:
     sections : tuple of Section, length m
     K_local, M_local : ndarray, shape (6 (m + 1), 6 (m + 1))
         Rod stiffness and mass in rod axes, Eq. (19), over the node DOFs.  For a
-        condensed rod (Craig-Bampton superelement, :mod:`srrr_pin.reductions`) they are
+        condensed rod (Craig-Bampton superelement, :mod:`srrr_pin.studies.reductions`) they are
         over the rod's coordinates instead: the six DOFs of each end node, then
         ``modes`` modal coordinates; shape (12 + modes, 12 + modes).
     modes : int
@@ -78,7 +78,7 @@ class RodModel:
     H_local : ndarray or None, shape (12 + modes, 12 + modes)
         Of a condensed rod: its residual-flexibility term (kg^2/N, rod axes), the
         first-order effect of the omitted fixed-interface modes
-        (:func:`srrr_pin.reductions.condense_rod`); ``None`` for a full rod.
+        (:func:`srrr_pin.studies.reductions.condense_rod`); ``None`` for a full rod.
     """
 
     limb: int
@@ -108,7 +108,7 @@ class Model:
     ----------
     parameters : Parameters
     effects : tuple
-        Effect records (:mod:`srrr_pin.effects`).
+        Effect records (:mod:`srrr_pin.core.effects`).
     elements_per_rod : int
         t.
     mass : {'consistent', 'paper'}
@@ -119,7 +119,7 @@ class Model:
     layout : CoordinateLayout
     reduction : str or None
         ``None`` for the full model; what condensed it otherwise (e.g.
-        ``'craig-bampton k=4'``, :func:`srrr_pin.reductions.craig_bampton_model`).
+        ``'craig-bampton k=4'``, :func:`srrr_pin.studies.reductions.craig_bampton_model`).
     """
 
     parameters: Parameters
@@ -204,7 +204,7 @@ class Data:
             self._rod_map_values = None
 
     def set_rod_map_values(self, flat) -> None:
-        """Keep the rods' map values of the current pose (:func:`~srrr_pin.coordinates.rod_map_values`)."""
+        """Keep the rods' map values of the current pose (:func:`~srrr_pin.core.coordinates.rod_map_values`)."""
         self._rod_map_values = flat
         self._rod_gamma = None
 
@@ -254,11 +254,11 @@ def build_model(parameters: Parameters | None = None, effects=(), elements_per_r
     parameters : Parameters, optional
         Defaults: the stated parameters (conventions.md).
     effects : sequence of effect records
-        See :mod:`srrr_pin.effects`.
+        See :mod:`srrr_pin.core.effects`.
     elements_per_rod : int
         t >= 1 Timoshenko elements per rod.
     mass : {'consistent', 'paper'}
-        Element mass matrix (see :mod:`srrr_pin.beam`).
+        Element mass matrix (see :mod:`srrr_pin.core.beam`).
     """
     p = parameters or Parameters()
     t = elements_per_rod
@@ -312,7 +312,7 @@ def pose_geometries(model: Model, data: Data, poses):
     """The geometry of many poses at once (IK and geometry vectorised, Pinocchio per pose): a batch.
 
     Same as :func:`set_pose` on each pose, stacked
-    (:func:`~srrr_pin.kinematics.stack_geometries`); ``data`` only lends its Pinocchio
+    (:func:`~srrr_pin.core.kinematics.stack_geometries`); ``data`` only lends its Pinocchio
     workspace (its pose is left as it was).
 
     Raises

@@ -1,7 +1,7 @@
 """Physical and structural parameters of the 4SRRR robot (paper Table 1, Eq. 47).
 
 The defaults are the stated parameters of ``shared/spec/conventions.md``; they
-are never tuned to reproduce the paper's numbers (see ``srrr_pin.paper``).
+are never tuned to reproduce the paper's numbers (see ``srrr_pin.studies.paper``).
 All values are SI (m, kg, s, N, rad).
 """
 

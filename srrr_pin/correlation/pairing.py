@@ -45,7 +45,7 @@ def model_groups(freq_hz, tolerance: float = GROUP_TOLERANCE) -> list:
 def group_macs(meas_shapes, model_shapes, groups) -> np.ndarray:
     """MAC of each measured shape against each model group's subspace.
 
-    The same as :func:`~srrr_pin.correlation.subspace_mac` of a mode against a
+    The same as :func:`~srrr_pin.correlation.mac.subspace_mac` of a mode against a
     group, computed with one orthonormal basis per group and sensor mask.
 
     Parameters

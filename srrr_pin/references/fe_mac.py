@@ -3,10 +3,10 @@
 The shapes compared are the nodal translations (m, world axes) at every FE node
 of the OpenSees model (each node once: the rod nodes, the joints and the feet,
 and o), ours interpolated there with the beam shape functions
-(:func:`srrr_pin.interpolation.rod_displacements`).  Distinct modes are compared
-one to one (:func:`srrr_pin.correlation.MAC`); modes of a repeated frequency
+(:func:`srrr_pin.core.interpolation.rod_displacements`).  Distinct modes are compared
+one to one (:func:`srrr_pin.correlation.mac.MAC`); modes of a repeated frequency
 (paper1 f5 = f6, paper2 f1 = f2 and f6 = f7) have an arbitrary basis in either
-code and are compared as subspaces (:func:`srrr_pin.correlation.subspace_mac`).
+code and are compared as subspaces (:func:`srrr_pin.correlation.mac.subspace_mac`).
 When the last requested mode belongs to a repeated group, the comparison is
 extended to the whole group (paper2: 7 modes for the first six).
 
@@ -75,7 +75,7 @@ def nodal_translations(model, data, ref) -> tuple:
     model, data : Model, Data
         ``data.modes`` holds our modes (n_dof, n).
     ref : ReferenceResult
-        :func:`srrr_pin.fe_reference.reference_modes` with ``shapes=True``.
+        :func:`srrr_pin.references.opensees.reference_modes` with ``shapes=True``.
 
     Returns
     -------
@@ -109,7 +109,7 @@ def fe_mac(model, data, n_modes: int = 6, rtol: float = 1e-6) -> FeMac:
         A pose set in ``data``; ``model`` with the consistent mass (as the reference).
     n_modes : int
     rtol : float
-        Relative tolerance for equal frequencies (:func:`~srrr_pin.correlation.repeated_groups`).
+        Relative tolerance for equal frequencies (:func:`~srrr_pin.correlation.mac.repeated_groups`).
     """
     from ..core.modal import compute_modes, margin_for
     from .opensees import reference_modes

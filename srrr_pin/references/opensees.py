@@ -96,7 +96,7 @@ def opensees_modes(geometry, nodes_s: dict, parameters: Parameters | None = None
     Parameters
     ----------
     geometry : LimbGeometry
-        Joint positions and axes of the pose (:func:`srrr_pin.kinematics.limb_geometry`).
+        Joint positions and axes of the pose (:func:`srrr_pin.core.kinematics.limb_geometry`).
     nodes_s : dict
         ``(limb, rod) -> node positions s`` along each rod (0 at its first-named joint).
     parameters : Parameters, optional
@@ -118,7 +118,7 @@ def opensees_modes(geometry, nodes_s: dict, parameters: Parameters | None = None
         Penalty factor of the ``Penalty`` handler (both SP and MP constraints).
     margin : int, optional
         Extra modes asked from ARPACK beyond ``n_modes``; default
-        :func:`srrr_pin.modal.margin_for` (at least 6).  ARPACK's cost grows with the
+        :func:`srrr_pin.core.modal.margin_for` (at least 6).  ARPACK's cost grows with the
         number of modes asked for; 0 is what a user asking for six modes does.
     platform_mass : {'points', 'nodal'}
         ``points`` (default): the platform inertia as rigidly linked point masses,

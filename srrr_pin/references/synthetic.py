@@ -3,7 +3,7 @@
 Used by the tests and the demo: frequencies with multiplicative noise, shapes at
 the sensors with noise, an arbitrary scale and sign per mode, an arbitrary basis
 inside repeated pairs, and missing modes.  The truth can be srrr-pin's own model
-or the independent OpenSeesPy model (:mod:`srrr_pin.fe_reference`), so that the
+or the independent OpenSeesPy model (:mod:`srrr_pin.references.opensees`), so that the
 calibration is also tested on data its own model did not produce.
 """
 

@@ -6,10 +6,10 @@ building the coordinate maps; yet the rods' matrices are the same at every pose
 in their own axes, and only six modes are wanted.  So, on the same assembler:
 
 1. **Once per model**, every rod is condensed to its Craig-Bampton superelement
-   (:func:`srrr_pin.reductions.craig_bampton_model`): its interior nodes follow
+   (:func:`srrr_pin.studies.reductions.craig_bampton_model`): its interior nodes follow
    its end nodes statically, plus ``rod_modes`` fixed-interface modes, and the
    omitted interior modes leave a pose-independent residual-flexibility term H.
-   The condensed model is an ordinary :class:`~srrr_pin.model.Model` with
+   The condensed model is an ordinary :class:`~srrr_pin.core.model.Model` with
    66 + 12 k coordinates (66 for the default k = 0: the joint and platform
    coordinates), assembled at every pose by the one generic assembler with its
    cached plan and sparsity pattern.
@@ -21,7 +21,7 @@ in their own axes, and only six modes are wanted.  So, on the same assembler:
    the relative eigenvalue error is of order its square).  The first pose, a pose
    where K has no Cholesky factor (released feet) and one that has not converged
    after ``max_iter`` iterations are solved densely instead.  The poses' geometry
-   (:func:`srrr_pin.model.pose_geometries`) and matrices are computed for a chunk
+   (:func:`srrr_pin.core.model.pose_geometries`) and matrices are computed for a chunk
    of poses at once.
 3. **The residual correction**: the omitted interior modes change the eigenvalue
    equation to ``(K - lambda M - lambda^2 H) x = 0``; to first order the
@@ -32,7 +32,7 @@ in their own axes, and only six modes are wanted.  So, on the same assembler:
    1e-5 with k = 0, and from 2.5e-4 to 3e-7 with k = 2.
 
 The accuracy against the exact solution is checked by the tests
-(``tests/test_fastpath.py``) and over whole maps by the benchmark.
+(``tests/studies/test_fastpath.py``) and over whole maps by the benchmark.
 """
 
 from __future__ import annotations
@@ -129,7 +129,7 @@ def extrapolated_basis(X1, MX1, X0):
 def wanted_with_clusters(w, n_modes: int) -> np.ndarray:
     """How many of the ascending values ``w`` (..., q) to keep: ``n_modes``, extended to the end of a cluster.
 
-    Values within :data:`~srrr_pin.reductions.CLUSTER_TOLERANCE` (relative) of the last
+    Values within :data:`~srrr_pin.studies.reductions.CLUSTER_TOLERANCE` (relative) of the last
     wanted one belong to its cluster (a repeated pair must not be cut).
     """
     from .reductions import CLUSTER_TOLERANCE
@@ -180,7 +180,7 @@ class FastSolver:
     ----------
     model : Model
         A full model (condensed here) or one condensed by
-        :func:`~srrr_pin.reductions.craig_bampton_model` already.
+        :func:`~srrr_pin.studies.reductions.craig_bampton_model` already.
     n_modes : int
     rod_modes : int
         Fixed-interface modes per rod (ignored if ``model`` is condensed already).

@@ -1,6 +1,6 @@
 """Reduced eigen solutions over the same assembly (paper Table 3), and the Craig-Bampton superelement model.
 
-Every method here works on the K, M of :func:`srrr_pin.assembly.assemble` (or on
+Every method here works on the K, M of :func:`srrr_pin.core.assembly.assemble` (or on
 the same assembler run over a condensed model); none has its own physics.
 
 * **SIM**, subspace iteration (Bathe's algorithm, as in Zhang and Lin 2007):
@@ -36,11 +36,11 @@ so the paper kept far fewer masters than the joints (it does not say which).
 
 Since a rod's local matrices do not depend on the pose, its Craig-Bampton
 superelement can be built once in rod axes (:func:`craig_bampton_model`): the
-condensed model is a :class:`~srrr_pin.model.Model` whose rods carry 12 + k
+condensed model is a :class:`~srrr_pin.core.model.Model` whose rods carry 12 + k
 coordinates and that the one generic assembler turns into K, M at any pose; it
 gives the same eigenvalues as :func:`craig_bampton` on the full matrices.  With
 the rods' residual-flexibility terms it is the fast path of the workspace maps
-(:mod:`srrr_pin.fastpath`).
+(:mod:`srrr_pin.studies.fastpath`).
 """
 
 from __future__ import annotations
@@ -367,7 +367,7 @@ def condense_rod(rod, modes: int):
 def craig_bampton_model(model, modes_per_rod: int):
     """``model`` with every rod condensed to its Craig-Bampton superelement (built once, pose independent).
 
-    The result is a :class:`~srrr_pin.model.Model`: ``set_pose``, ``assemble``,
+    The result is a :class:`~srrr_pin.core.model.Model`: ``set_pose``, ``assemble``,
     ``compute_modes`` and the mode-shape interpolation work on it unchanged; it has
     66 + (modes per rod) x 12 coordinates for the nominal model.
     """
@@ -429,7 +429,7 @@ def solve(model, data, n_modes: int = 6, method: str = "exact", masters: str = "
     X0 : ndarray, optional
         SIM start vectors.
     eigen : {'auto', 'dense', 'sparse'}
-        Solver of the exact method (:func:`srrr_pin.modal.solve_eigen`).
+        Solver of the exact method (:func:`srrr_pin.core.modal.solve_eigen`).
     """
     if method not in METHODS:
         raise ValueError(f"unknown method {method!r}; choose from {list(METHODS)}")

@@ -23,7 +23,7 @@ SPEC.json
       "rod_modes": 0
     }
 
-* ``base`` (optional): a model-file object (:func:`srrr_pin.model.model_from_dict`);
+* ``base`` (optional): a model-file object (:func:`srrr_pin.io.model_file.model_from_dict`);
   default the stated parameters at t = 10.
 * ``designs`` (optional, default one design ``"base"``): each a ``name`` (unique) and
   overrides in the model-file format: ``parameters`` (merged into the base's, key
@@ -35,7 +35,7 @@ SPEC.json
   design's geometry put them) or ``poses`` (a pose file, conventions.md columns,
   relative to SPEC.json; the same feet for every design).
 * ``modes`` (default 6), ``solver`` (``fast``, default, or ``exact``), ``rod_modes``
-  (fast path, default :data:`srrr_pin.fastpath.DEFAULT_ROD_MODES`).
+  (fast path, default :data:`srrr_pin.studies.fastpath.DEFAULT_ROD_MODES`).
 
 Unknown keys, duplicated names, a bad grid are errors before anything runs.  A
 design that fails (an invalid parameter, a pose out of reach for its geometry,

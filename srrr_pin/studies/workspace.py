@@ -9,9 +9,9 @@ grid is checked by the inverse kinematics, and the first unreachable point is
 named with its limb, together with how many points are out of reach.  A map is never
 returned with holes (choose a smaller grid or another plane z).
 
-By default the poses are solved by the fast path (:mod:`srrr_pin.fastpath`),
+By default the poses are solved by the fast path (:mod:`srrr_pin.studies.fastpath`),
 visited as a serpentine so that each pose warm-starts the next; ``exact=True``
-solves each pose with the full model (:func:`srrr_pin.modal.compute_modes`).
+solves each pose with the full model (:func:`srrr_pin.core.modal.compute_modes`).
 
 Output (:func:`write_map`): ``map.csv`` with columns ``x,y,z,f1_hz,...,fN_hz`` (m,
 Hz; rows with x major, then y, both ascending) and one picture per mode,
@@ -161,7 +161,7 @@ def compute_map(model, pose: str = "paper1", xs=None, ys=None, z: float | None =
         Solve every pose with the full model instead of the fast path.
     rod_modes : int, optional
         Fast path: fixed-interface modes per rod (default
-        :data:`srrr_pin.fastpath.DEFAULT_ROD_MODES`).
+        :data:`srrr_pin.studies.fastpath.DEFAULT_ROD_MODES`).
     progress : bool
         Show a progress bar (tqdm, on stderr).
 

@@ -5,9 +5,9 @@ displacement, as FE post-processors animate modes:
 
 * each rod is a chain of short tube segments between points along the rod,
   displaced through the beam shape functions
-  (:func:`srrr_pin.interpolation.rod_displacements`), not straight lines between nodes;
+  (:func:`srrr_pin.core.interpolation.rod_displacements`), not straight lines between nodes;
 * the platform moves with its rigid-body field ``d + theta x r`` (the ``X_o`` block,
-  :func:`srrr_pin.interpolation.platform_displacements`), drawn exactly: a rotation by
+  :func:`srrr_pin.core.interpolation.platform_displacements`), drawn exactly: a rotation by
   ``atan|theta|`` about ``theta`` with a stretch of ``sqrt(1 + |theta|^2)`` normal to it,
   so that the rods stay attached to its corners at any amplitude;
 * the feet stay where the model keeps them (fixed, unless a ``foot_compliance`` effect

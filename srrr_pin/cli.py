@@ -62,8 +62,13 @@ def cmd_modes(args) -> int:
     from .core.modal import predict
     from .io.tables import write_frequency_csv
 
-    if args.out is not None and args.poses is not None and args.out.resolve() == args.poses.resolve():
-        raise SrrrPinError(f"--out {args.out} is the --poses input: it would be overwritten")
+    if args.out is not None:
+        if args.poses is not None and args.out.resolve() == args.poses.resolve():
+            raise SrrrPinError(f"--out {args.out} is the --poses input: it would be overwritten")
+        if args.out.is_dir():
+            raise SrrrPinError(f"--out {args.out}: is a folder; give a file name")
+        if not args.out.absolute().parent.is_dir():
+            raise SrrrPinError(f"--out {args.out}: folder {args.out.absolute().parent} does not exist")
     model = model_from_args(args)
     if args.modes < 1 or args.modes > model.n_dof:
         raise SrrrPinError(f"--modes must lie in 1..{model.n_dof}, got {args.modes}")
@@ -166,9 +171,10 @@ def cmd_calibrate(args) -> int:
     import os
 
     from .calibration import CALIBRATION_ELEMENTS, MAX_EFFECTS, calibrate
-    from .calibration.report import write_outputs
+    from .calibration.report import OUTPUTS, write_outputs
     from .core.parameters import Parameters
     from .io.measured import read_measured
+    from .io.outputs import check_output_folder
 
     workers = args.workers if args.workers is not None else min(2, os.cpu_count() or 1)
     if workers < 1:
@@ -183,6 +189,7 @@ def cmd_calibrate(args) -> int:
         raise SrrrPinError(f"--folds must be >= 2 (cross-validation leaves poses out), got {args.folds}")
     if args.freq_noise is not None and not (math.isfinite(args.freq_noise) and args.freq_noise > 0):
         raise SrrrPinError(f"--freq-noise must be a positive percentage, got {args.freq_noise}")
+    check_output_folder(args.out, OUTPUTS)
     params = Parameters()
     if args.model is not None:
         from .io.model_file import load_model
@@ -220,8 +227,10 @@ def cmd_validate(args) -> int:
 
 
 def cmd_map(args) -> int:
-    from .studies.workspace import DEFAULT_Z, compute_map, parse_range, write_map
+    from .io.outputs import check_output_folder
+    from .studies.workspace import DEFAULT_Z, OUTPUTS, compute_map, parse_range, write_map
 
+    check_output_folder(args.out, OUTPUTS)
     model = model_from_args(args)
     xs = parse_range(args.xy_range, "--xy-range")
     if args.z is not None and not math.isfinite(args.z):
@@ -414,6 +423,9 @@ def main(argv=None) -> int:
     except SrrrPinError as exc:
         print(f"srrr-pin: error: {exc}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:  # outputs are written whole or not at all, worker processes are ended
+        print("srrr-pin: interrupted; nothing was written", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":

@@ -17,6 +17,7 @@ import numpy as np
 from ..core.model import build_model
 from ..correlation.pairing import UNPAIRED_MAC
 from ..io.model_file import save_model
+from ..io.outputs import atomic_folder
 from .evaluator import Evaluator
 from .selection import CalibrationResult, selected_effects_json
 
@@ -320,10 +321,21 @@ def _html(markdown_text: str, folder: Path, figures) -> str:
             "<body style='font-family:sans-serif;max-width:1100px;margin:auto'>" + "\n".join(out) + "</body></html>")
 
 
+#: What a calibration writes into its folder (:func:`~srrr_pin.io.outputs.check_output_folder`).
+OUTPUTS = ("model.json", "summary.json", "report.md", "report.html", "*.png")
+
+
 def write_outputs(result: CalibrationResult, folder) -> dict:
-    """Write model.json, summary.json, report.md, report.html (and the PNGs) into ``folder``."""
-    folder = Path(folder)
-    folder.mkdir(parents=True, exist_ok=True)
+    """Write model.json, summary.json, report.md, report.html (and the PNGs) as the folder ``folder``.
+
+    The folder is replaced whole (:func:`~srrr_pin.io.outputs.atomic_folder`): it holds the old
+    result or the new one, never a mix.
+    """
+    with atomic_folder(folder) as tmp:
+        return _write_outputs(result, tmp)
+
+
+def _write_outputs(result: CalibrationResult, folder: Path) -> dict:
     model = build_model(result.parameters, result.selected.effects(), result.elements)
     save_model(model, folder / "model.json")
     summary = summary_dict(result)

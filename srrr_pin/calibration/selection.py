@@ -65,7 +65,8 @@ class Runner:
             import multiprocessing as mp
             from concurrent.futures import ProcessPoolExecutor
 
-            self.pool = ProcessPoolExecutor(self.workers, mp_context=mp.get_context("fork"))
+            self.pool = ProcessPoolExecutor(self.workers, mp_context=mp.get_context("fork"),
+                                            initializer=_ignore_interrupts)
 
     def call(self, function, arguments: list, done=None) -> list:
         """``function(*args)`` for every tuple of ``arguments``, on the pool when there is one."""
@@ -87,9 +88,26 @@ class Runner:
     def fits(self, problem: Problem, jobs, done=None) -> list:
         return self.call(evaluate, [(problem, job) for job in jobs], done)
 
-    def close(self):
-        if self.pool is not None:
+    def close(self, abort: bool = False):
+        """Shut the pool down; ``abort``: end the worker processes now (an interrupt, an error)."""
+        if self.pool is None:
+            return
+        if abort:
+            processes = list(getattr(self.pool, "_processes", {}).values())
+            self.pool.shutdown(wait=False, cancel_futures=True)
+            for p in processes:
+                p.terminate()
+            for p in processes:
+                p.join(5)
+        else:
             self.pool.shutdown()
+
+
+def _ignore_interrupts():
+    """Workers leave Ctrl-C to the main process, which ends them (no traceback from each)."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def paired_gain(simpler: Fit, richer: Fit) -> float:
@@ -277,8 +295,12 @@ def calibrate(measured, families=None, parameters: Parameters | None = None, ele
         bar = _progress_bar() if progress else None
         try:
             nominal, selected, fits, screening, located = _search(problem, library, max_effects, runner, bar)
-        finally:
+        except BaseException:
+            runner.close(abort=True)
+            raise
+        else:
             runner.close()
+        finally:
             if bar:
                 bar.close()
     noise = noise_levels(measured, selected, freq_noise_pct)

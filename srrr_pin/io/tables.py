@@ -163,12 +163,20 @@ def read_table(path, columns, *, optional_columns=()) -> Table:
 
 
 def write_frequency_csv(path, results) -> None:
-    """``pose,mode,freq_hz`` rows of :func:`srrr_pin.core.modal.predict` results."""
-    import csv
+    """``pose,mode,freq_hz`` rows of :func:`srrr_pin.core.modal.predict` results, written whole or not at all."""
+    import os
+    import tempfile
 
-    with open(path, "w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(["pose", "mode", "freq_hz"])
-        for r in results:
-            for k, f in enumerate(r["freq_hz"], start=1):
-                w.writerow([r["pose"], k, repr(f)])
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.absolute().parent)
+    try:
+        with os.fdopen(fd, "w", newline="") as fh:
+            w = csv.writer(fh)
+            w.writerow(["pose", "mode", "freq_hz"])
+            for r in results:
+                for k, f in enumerate(r["freq_hz"], start=1):
+                    w.writerow([r["pose"], k, repr(f)])
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.remove(tmp)

@@ -274,14 +274,23 @@ def plot_mode(wmap: WorkspaceMap, mode: int, ax=None, title: str | None = None):
     return fig
 
 
+#: What a map writes into its folder (:func:`~srrr_pin.io.outputs.check_output_folder`).
+OUTPUTS = ("map.csv", "f*.png")
+
+
 def write_map(out_dir, wmap: WorkspaceMap) -> list:
-    """``out_dir/map.csv`` and ``out_dir/f1.png``, ...: the paths written."""
+    """``out_dir/map.csv`` and ``out_dir/f1.png``, ...: the paths written.
+
+    The folder is replaced whole (:func:`~srrr_pin.io.outputs.atomic_folder`): it holds the old
+    map or the new one, never a mix.
+    """
+    from ..io.outputs import atomic_folder
+
     out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    paths = [write_map_csv(out / "map.csv", wmap)]
-    for mode in range(1, wmap.n_modes + 1):
-        fig = plot_mode(wmap, mode)
-        path = out / f"f{mode}.png"
-        fig.savefig(path, dpi=110)
-        paths.append(path)
-    return paths
+    names = ["map.csv"] + [f"f{mode}.png" for mode in range(1, wmap.n_modes + 1)]
+    with atomic_folder(out) as tmp:
+        write_map_csv(tmp / "map.csv", wmap)
+        for mode in range(1, wmap.n_modes + 1):
+            fig = plot_mode(wmap, mode)
+            fig.savefig(tmp / f"f{mode}.png", dpi=110)
+    return [out / n for n in names]

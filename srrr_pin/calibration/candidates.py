@@ -132,19 +132,14 @@ def weak_effects(base_effects, families, sensors=()) -> tuple:
     """
     taken = {(e.family, limb, getattr(e, "joint", None)) for e in base_effects if hasattr(e, "limbs")
              for limb in e.limbs()}
-    rows = [f for f in FAMILY_TABLE if f.name in set(families)]
+    rows = [f for f in FAMILY_TABLE if f.name in set(families) and f.has_weak]
     out = []
     for limb in LIMBS:
         for joint in JOINT_NAMES:
-            for f in rows:
-                if f.site == "joint" and (f.name, limb, joint) not in taken and f.weak_record(joint=joint) is not None:
-                    out.append(f.weak_record(joint=joint, limb=limb))
-        for f in rows:
-            if f.site == "limb" and (f.name, limb, None) not in taken and f.weak_record() is not None:
-                out.append(f.weak_record(limb=limb))
-    for f in rows:
-        if f.site == "robot" and f.weak_record() is not None:
-            out.append(f.weak_record())
+            out.extend(f.weak_record(joint=joint, limb=limb) for f in rows
+                       if f.site == "joint" and (f.name, limb, joint) not in taken)
+        out.extend(f.weak_record(limb=limb) for f in rows if f.site == "limb" and (f.name, limb, None) not in taken)
+    out.extend(f.weak_record() for f in rows if f.site == "robot")
     if "point_mass" in set(families):
         placed = {_place(e) for e in base_effects if isinstance(e, PointMass)}
         out.extend(e for e in sensor_masses(sensors, FAMILY["point_mass"].strengths[0].weak) if _place(e) not in placed)

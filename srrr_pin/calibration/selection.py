@@ -356,8 +356,6 @@ def _search(problem: Problem, library, max_effects: int, runner: Runner, bar):
         if len(current.spec.candidates) >= max_effects:
             break
         taken, step_fits, scores = _forward_step(problem, library, current, step, max_effects, runner, bar)
-        if scores is None:
-            break
         screening.append(scores)
         fits.extend((step, f) for f in step_fits)
         if taken is None:
@@ -373,7 +371,7 @@ def _search(problem: Problem, library, max_effects: int, runner: Runner, bar):
 
 
 def _forward_step(problem: Problem, library, current: Fit, step: int, max_effects: int, runner: Runner, bar):
-    """One forward step: (the fit taken or None, every fit tried, the screening scores or None)."""
+    """One forward step: (the fit taken or None, every fit tried, the screening scores)."""
     n_cur = len(current.spec.candidates)
     scores, starts = screen(problem.measured, current, library, problem.parameters, runner)
     chosen = choose(scores, library)

@@ -29,15 +29,19 @@ def repeated_pair_noise(measured, fit: Fit) -> float | None:
     return float(np.sqrt(np.mean(np.square(splits)) / 2.0))
 
 
-def scatter_noise(fit: Fit, min_dof: int = 5, with_dof: bool = False):
+def scatter_noise(fit: Fit, min_dof: int = 5) -> tuple:
     """Relative frequency noise from the scatter of each model mode's error over the poses.
 
     A systematic error the model leaves (an effect it lacks) moves a mode's frequency the
     same way at neighbouring poses; noise does not.  So each paired model mode's errors
     (in-sample, relative) are taken about their own mean, and the pooled within-mode
     variance (N - number of modes degrees of freedom) estimates the noise.  An upper bound
-    where the missing effect also varies from pose to pose.  None with fewer than
-    ``min_dof`` degrees of freedom.
+    where the missing effect also varies from pose to pose.
+
+    Returns
+    -------
+    (sigma, dof) : float or None, int
+        The relative noise (None with fewer than ``min_dof`` degrees of freedom) and its degrees of freedom.
     """
     by_mode = {}
     for p in fit.train.per_pose.values():
@@ -46,9 +50,9 @@ def scatter_noise(fit: Fit, min_dof: int = 5, with_dof: bool = False):
     groups = [np.asarray(v) for v in by_mode.values() if len(v) > 1]
     dof = sum(g.size - 1 for g in groups)
     if dof < min_dof:
-        return (None, dof) if with_dof else None
+        return None, dof
     sigma = float(np.sqrt(sum(float(np.sum((g - g.mean()) ** 2)) for g in groups) / dof))
-    return (sigma, dof) if with_dof else sigma
+    return sigma, dof
 
 
 def noise_levels(measured, selected: Fit, given_pct: float | None = None) -> dict:
@@ -72,7 +76,7 @@ def noise_levels(measured, selected: Fit, given_pct: float | None = None) -> dic
     rp = repeated_pair_noise(measured, selected)
     if rp is not None:
         noise["repeated_pairs_freq_pct"] = 100 * rp
-    scatter, dof = scatter_noise(selected, with_dof=True)
+    scatter, dof = scatter_noise(selected)
     noise["scatter_freq_pct"] = None if scatter is None else 100 * scatter
     noise["scatter_dof"] = dof
     if given_pct is not None:

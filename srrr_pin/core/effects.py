@@ -236,9 +236,14 @@ class Family:
         """The effect record at ``site`` (joint, limb, rod) with every strength at its start value."""
         return self._record([p.start for p in self.strengths], site)
 
+    @property
+    def has_weak(self) -> bool:
+        """Whether the screening's superset model holds the family at a vanishing strength."""
+        return all(p.weak is not None for p in self.strengths)
+
     def weak_record(self, **site):
         """The record at a vanishing strength (the screening's superset model), or None."""
-        if any(p.weak is None for p in self.strengths):
+        if not self.has_weak:
             return None
         return self._record([p.weak for p in self.strengths], site)
 

@@ -201,9 +201,9 @@ def test_scatter_noise_sees_noise_not_a_mode_s_offset():
     per_pose = {f"P{i}": {"freq_error_pct": list(offset + 0.3 * rng.normal(size=6)), "model_mode": [1, 2, 3, 4, 5, 6],
                           "mac": None} for i in range(12)}
     fit = SimpleNamespace(train=SimpleNamespace(per_pose=per_pose))
-    assert 100 * scatter_noise(fit) == pytest.approx(0.3, rel=0.2)  # 66 degrees of freedom
+    assert 100 * scatter_noise(fit)[0] == pytest.approx(0.3, rel=0.2)  # 66 degrees of freedom
     one = SimpleNamespace(train=SimpleNamespace(per_pose={"P0": per_pose["P0"]}))
-    assert scatter_noise(one) is None  # one pose: no scatter to see
+    assert scatter_noise(one)[0] is None  # one pose: no scatter to see
 
 
 def test_span_candidates_cover_the_rod_on_a_grid():

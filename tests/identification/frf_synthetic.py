@@ -19,8 +19,16 @@ DOFS = ("x", "y", "z")
 FREQ_HZ = np.arange(5.0, 400.0 + 1e-9, 0.25)
 
 
-def truth_modes(model, pose, sensors=DEFAULT_SENSORS, n_modes: int = 12):
-    """The model's modes at ``pose``: frequencies (n,) Hz, mass-normalised shapes (n, n_sensors, 3) at the sensors."""
+def truth_modes(model, pose, sensors=DEFAULT_SENSORS, n_modes: int = 12, source: str = "srrr"):
+    """The model's modes at ``pose``: frequencies (n,) Hz, mass-normalised shapes (n, n_sensors, 3) at the sensors.
+
+    ``source='opensees'``: the independent OpenSees model of the same truth
+    (:func:`srrr_pin.references.synthetic._truth_modes`, which ``synthesize`` uses); its ARPACK eigenvectors are
+    mass-normalised as well (checked against srrr-pin's to 1e-7)."""
+    if source != "srrr":
+        from srrr_pin.references.synthetic import _truth_modes
+
+        return _truth_modes(model, pose, list(sensors), n_modes, source)
     data = model.createData()
     set_pose(model, data, pose)
     f, phi = compute_modes(model, data, n_modes)

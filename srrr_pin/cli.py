@@ -296,7 +296,7 @@ def cmd_calibrate(args) -> int:
             write_identification(tmp / "identification", identified, id_report,
                                  pictures=not args.no_identification_pictures)
             result = run(read_measured(tmp / "identification", params))
-            summary = write_outputs_into(result, tmp, id_report.to_dict())
+            summary = write_outputs_into(result, tmp, id_report.to_dict(), id_report.identified)
         n = sum(len(m.freq_hz) for m in identified.modes.values())
         print(f"identified {n} modes at {len(identified.poses)} poses from the FRFs of {args.data_dir} "
               f"(written to {args.out}/identification/)")
@@ -446,10 +446,42 @@ def cmd_validate(args) -> int:
 
     model = load_model(args.model) if args.model else build_model()
     poses = read_poses(args.poses, model.parameters)
-    rows = validate(model, poses, read_modes(args.modes, [p.name for p in poses]), source=args.modes)
+    if args.out is None and (args.frf is not None or args.sensors is not None or args.ref is not None):
+        raise SrrrPinError("validate: --frf, --sensors and --ref draw FRFs into --out DIR; give --out")
+    if args.out is not None:
+        from .io.outputs import check_output_folder
+
+        check_output_folder(args.out, ("validation.json", "validation.md", "frf_heldout.png"))
+    modes = read_modes(args.modes, [p.name for p in poses])
+    rows = validate(model, poses, modes, source=args.modes)
     for label, m in rows.items():
         print(f"{label:8s} frequency error on {len(poses)} poses ({m.n_f} modes): RMS {m.freq_rms_pct:.3f} %, "
               f"max {m.freq_max_pct:.3f} %")
+    if args.out is not None:  # FRFs at the held-out poses: measured (--frf) or from the truth's f and zeta
+        from .calibration.frf_compare import heldout_comparisons, write_heldout
+
+        frf_data, sensors = None, None
+        if args.frf is not None:
+            from .io.uff import read_frf_folder
+
+            frf_data = read_frf_folder(args.frf, parameters=model.parameters)
+        else:
+            from .io.uff import read_sensor_nodes
+
+            if args.sensors is None or args.ref is None:
+                raise SrrrPinError("validate --out without --frf synthesises the truth's FRFs: give --sensors "
+                                   "SENSORS.csv and --ref SENSOR:DIR (the hammer)")
+            sensors = list(read_sensor_nodes(args.sensors, required=False)[0])
+        if args.band is not None and not (math.isfinite(args.band[0]) and 0 < args.band[0] < args.band[1]):
+            raise SrrrPinError(f"--band must be two finite frequencies 0 < LO < HI in Hz, got {args.band}")
+        comparisons = heldout_comparisons(model, poses, modes, frf_data, sensors,
+                                          None if args.ref is None else _reference(args.ref), args.band)
+        summary = write_heldout(args.out, comparisons, rows)
+        for r in summary["frf"]:
+            print(f"{r['pose']}: FRF peaks {', '.join(f'{f:.2f}' for f in r['target_peaks_hz'])} Hz; dB RMS "
+                  f"nominal {r['nominal']['db_rms']:.2f}, calibrated {r['calibrated']['db_rms']:.2f}; peak error RMS "
+                  f"nominal {r['nominal']['peak_rms_pct']:.3f} %, calibrated {r['calibrated']['peak_rms_pct']:.3f} %")
+        print(f"wrote {args.out}/ (validation.json, validation.md, frf_heldout.png)")
     return 0
 
 
@@ -608,7 +640,18 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("validate", help="compare a model's predictions with measured frequencies at other poses")
     p.add_argument("--model", type=Path, default=None, metavar="FILE.json", help="model file (default: nominal)")
     p.add_argument("--poses", type=Path, required=True, metavar="POSES.csv")
-    p.add_argument("--modes", type=Path, required=True, metavar="MODES.csv", help="pose,mode,freq_hz")
+    p.add_argument("--modes", type=Path, required=True, metavar="MODES.csv", help="pose,mode,freq_hz[,damping_ratio]")
+    p.add_argument("--out", type=Path, default=None, metavar="DIR",
+                   help="also write validation.json, validation.md and frf_heldout.png: predicted FRFs (nominal and "
+                        "model, with the model's damping) against --frf's measured ones, or else against FRFs "
+                        "synthesised from --modes' frequencies and damping ratios with the model's shapes")
+    p.add_argument("--frf", type=Path, default=None, metavar="FRF_DIR",
+                   help="FRF folder (poses.csv, sensors.csv with node, frf/<pose>.uff) measured at the poses")
+    p.add_argument("--sensors", type=Path, default=None, metavar="SENSORS.csv", help="sensors (without --frf)")
+    p.add_argument("--ref", default=None, metavar="SENSOR:DIR", help="hammer, e.g. p1:z (without --frf)")
+    p.add_argument("--band", type=float, nargs=2, default=None, metavar=("LO", "HI"),
+                   help="FRF band in Hz (default: --frf's whole axis, or 0.5 x the lowest to 1.1 x the highest "
+                        "frequency of --modes)")
     p.set_defaults(func=cmd_validate)
 
     p = sub.add_parser("paper", help="the paper's Table 2 side by side with ours and OpenSeesPy")

@@ -52,6 +52,21 @@ def test_calibrate_an_frf_folder_identifies_then_calibrates(tmp_path, capsys):
     assert "\n\n## Identification from FRFs\n" in md and "| P14 | 10-220 | p1 z |" in md
     assert md.index("## Identification from FRFs") < md.index("## Selected")
     assert "Identification from FRFs" in (out / "report.html").read_text() and "\n## Damping\n" in md
+    # measured FRFs against the nominal and calibrated predictions (both with the fitted law), per training pose
+    assert "\n## Measured against predicted FRFs\n" in md and "](frf_training.png)" in md
+    assert (out / "frf_training.png").stat().st_size > 10_000
+    assert "frf_training.png" in (out / "report.html").read_text()
+    rows = {r["pose"]: r for r in summary["frf_comparison"]}
+    assert sorted(rows) == POSES
+    true_f = {}
+    for pose, f in np.loadtxt(TRAIN.parent / "truth_train.csv", delimiter=",", skiprows=1, usecols=(0, 2),
+                              dtype=object, converters={0: str}):
+        true_f.setdefault(pose, []).append(float(f))
+    for pose, r in rows.items():  # the measured power-sum peaks up to the truth's sixth mode are its modes (0.3 %)
+        t = np.array(true_f[pose])
+        below = [f for f in r["target_peaks_hz"] if f < 1.003 * t.max()]
+        assert len(below) >= 2 and all(np.min(np.abs(t / f - 1)) < 0.003 for f in below), (pose, r["target_peaks_hz"])
+        assert r["nominal"]["peak_rms_pct"] > 10  # seen: 22-27 %: the nominal robot misses the example's effects
 
 
 def test_calibrate_identify_options_need_an_frf_folder(tmp_path, capsys):

@@ -330,7 +330,8 @@ def _html(markdown_text: str, folder: Path, figures) -> str:
 OUTPUTS = ("model.json", "summary.json", "report.md", "report.html", "*.png")
 
 
-def write_outputs(result: CalibrationResult, folder, identification: dict | None = None) -> dict:
+def write_outputs(result: CalibrationResult, folder, identification: dict | None = None, frfs: dict | None = None
+                  ) -> dict:
     """Write model.json, summary.json, report.md, report.html (and the PNGs) as the folder ``folder``.
 
     The folder is replaced whole (:func:`~srrr_pin.io.outputs.atomic_folder`): it holds the old
@@ -338,7 +339,7 @@ def write_outputs(result: CalibrationResult, folder, identification: dict | None
     from FRFs) adds its summary to summary.json and a section to the report.
     """
     with atomic_folder(folder) as tmp:
-        return write_outputs_into(result, tmp, identification)
+        return write_outputs_into(result, tmp, identification, frfs)
 
 
 def identification_summary(identification: dict) -> dict:
@@ -368,8 +369,39 @@ def rayleigh_from_measured(measured) -> tuple:
     return fit_rayleigh(f, z)
 
 
-def write_outputs_into(result: CalibrationResult, folder: Path, identification: dict | None = None) -> dict:
-    """:func:`write_outputs` into an existing (temporary) folder, with no atomic replacement."""
+def frf_section(result: CalibrationResult, damping, frfs: dict, folder: Path) -> tuple:
+    """Measured FRFs of the training poses against the nominal and the calibrated model's (both with the
+    fitted law ``damping``): ``frf_training.png`` in ``folder``, and ``(markdown lines, summary rows)``.
+
+    ``frfs``: pose name -> the identification's :class:`~srrr_pin.identification.identify.Identified`
+    (its band's lines, measured FRFs, channels and reference)."""
+    from .frf_compare import compare, error_table, errors, plot_overlays
+
+    models = {"nominal": result.base.build(result.parameters, (), result.elements, damping=damping),
+              "calibrated": result.base.build(result.parameters, result.selected.effects(), result.elements,
+                                              damping=damping)}
+    comparisons = [compare(models, pose, result.measured.sensors, frfs[pose.name].fit_freq_hz,
+                           frfs[pose.name].measured, frfs[pose.name].channels, frfs[pose.name].reference, "measured")
+                   for pose in result.measured.poses if pose.name in frfs]
+    rows = [errors(c) for c in comparisons]
+    plot_overlays(comparisons, folder / "frf_training.png",
+                  "training poses: measured |H| (grey) against the nominal (blue dotted) and calibrated (red dashed) "
+                  "models' predictions, both with the fitted damping law")
+    lines = ["", "## Measured against predicted FRFs", "",
+             "At the driving point (or the strongest channel) of each training pose; both models with the Rayleigh "
+             "law fitted to the identified ratios, so the difference is the model's.  dB RMS: RMS over every "
+             "channel and line of the band of 20 log10(|H_pred| / |H_measured|); peak error: of the predicted "
+             "power-sum peak (sum over the channels of |H|^2) nearest each measured one.", ""]
+    lines += error_table(rows) + ["", "![training poses: measured against predicted FRFs](frf_training.png)", ""]
+    return lines, rows
+
+
+def write_outputs_into(result: CalibrationResult, folder: Path, identification: dict | None = None,
+                       frfs: dict | None = None) -> dict:
+    """:func:`write_outputs` into an existing (temporary) folder, with no atomic replacement.
+
+    ``frfs`` (pose name -> :class:`~srrr_pin.identification.identify.Identified`, when calibrating from an FRF
+    folder and the data carry damping): adds the measured-against-predicted FRF section (:func:`frf_section`)."""
     folder = Path(folder)
     damping, fit = rayleigh_from_measured(result.measured)
     model = result.base.build(result.parameters, result.selected.effects(), result.elements, damping=damping)
@@ -379,9 +411,16 @@ def write_outputs_into(result: CalibrationResult, folder: Path, identification: 
         summary["damping"] = {**damping.to_dict(), "fit": fit}
     if identification is not None:
         summary["identification"] = _jsonable(identification_summary(identification))
+    frf_lines = []
+    if frfs and damping is not None:
+        frf_lines, rows = frf_section(result, damping, frfs, folder)
+        summary["frf_comparison"] = _jsonable(rows)
     (folder / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     figures = _figures(result, folder)
     md = _markdown(result, summary, figures)
+    if frf_lines:
+        head, sep, tail = md.partition("\n## Candidates")
+        md = head + "\n".join(frf_lines) + sep + tail
     if damping is not None:
         head, sep, tail = md.partition("\n## Candidates")
         q = summary["damping"]["fit"]

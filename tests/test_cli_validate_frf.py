@@ -1,0 +1,111 @@
+"""``srrr-pin validate --out``: predicted FRFs at held-out poses against measured ones (``--frf``) or against
+FRFs synthesised from the truth's frequencies and damping ratios; and the calibration report's FRF section.
+
+The model: what ``calibrate`` found on the whole bundled example (README, "From a hammer test to a
+calibrated model": foot_compliance 2.00e7 / 5.00e6 N/m, joint_mass 0.80 kg at B and C, the Rayleigh law
+alpha 7.10 1/s, beta 1.235e-5 s), rebuilt here so that the test does not run a 2-minute calibration.
+"""
+
+import csv
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from test_cli_calibrate_frf import subset
+
+from srrr_pin import FootCompliance, JointMass, build_model
+from srrr_pin.cli import main
+from srrr_pin.core.damping import Rayleigh
+from srrr_pin.io.model_file import save_model
+
+EXAMPLE = Path(__file__).resolve().parents[1] / "srrr_pin" / "data" / "example_frf"
+
+
+def _truth(name) -> dict:
+    out = {}
+    with open(EXAMPLE / name) as fh:
+        for row in csv.DictReader(fh):
+            out.setdefault(row["pose"], []).append(float(row["freq_hz"]))
+    return {k: np.array(v) for k, v in out.items()}
+
+
+@pytest.fixture(scope="module")
+def model_file(tmp_path_factory):
+    path = tmp_path_factory.mktemp("model") / "model.json"
+    save_model(build_model(effects=(FootCompliance(2.0e7, 5.0e6), JointMass("B", 0.8, 0.9e-3),
+                                    JointMass("C", 0.8, 1.1e-3)), elements_per_rod=2,
+                           damping=Rayleigh(7.10, 1.235e-5)), path)
+    return path
+
+
+def test_heldout_frfs_from_the_truths_frequencies_and_damping(tmp_path, capsys, model_file):
+    out = tmp_path / "val"
+    assert main(["validate", "--model", str(model_file), "--poses", str(EXAMPLE / "heldout" / "poses.csv"),
+                 "--modes", str(EXAMPLE / "truth_heldout.csv"), "--sensors", str(EXAMPLE / "train" / "sensors.csv"),
+                 "--ref", "p1:z", "--out", str(out)]) == 0
+    assert "wrote" in capsys.readouterr().out
+    summary = json.loads((out / "validation.json").read_text())
+    assert summary["frf_target"] == "truth f and zeta, model shapes"
+    truth = _truth("truth_heldout.csv")
+    assert [r["pose"] for r in summary["frf"]] == list(truth)
+    for r in summary["frf"]:
+        f_true = truth[r["pose"]]
+        assert len(r["target_peaks_hz"]) >= 3
+        # every peak of the calibrated prediction within 0.2 % (about one line, 0.11 Hz) of a true frequency (up to
+        # the sixth: the band reaches 10 % above it, where the model's seventh mode may peak, e.g. P10 at 175.7 Hz)
+        for f in [f for f in r["calibrated"]["peaks_hz"] if f < 1.005 * f_true.max()]:
+            assert np.min(np.abs(f_true / f - 1)) < 0.002, (r["pose"], f, f_true)  # seen: <= 0.16 %
+        assert r["calibrated"]["peak_rms_pct"] < 0.2  # seen: <= 0.05 %
+        assert r["nominal"]["peak_rms_pct"] > 10  # seen: 19.6-29 %: the nominal robot is far off
+        assert r["calibrated"]["db_rms"] < 2.0 < 10 < r["nominal"]["db_rms"]  # seen: 0.7-1.4 dB against 14-17 dB
+    assert summary["frequency"]["model"]["freq_rms_pct"] < 0.02  # seen: 0.006 %
+    assert (out / "frf_heldout.png").stat().st_size > 10_000
+    md = (out / "validation.md").read_text()
+    assert "truth's shapes at these poses are not given" in md and "| P03 |" in md
+
+
+def test_heldout_frfs_against_a_measured_frf_folder(tmp_path, model_file):
+    """Two of the example's own FRF files serve as 'measured at other poses': the comparison is against the
+    lab's FRFs, shapes included."""
+    data = subset(tmp_path, ["P01", "P14"])
+    out = tmp_path / "val"
+    modes = tmp_path / "modes.csv"
+    lines = (EXAMPLE / "truth_train.csv").read_text().splitlines()
+    modes.write_text("\n".join([lines[0]] + [ln for ln in lines[1:] if ln.split(",")[0] in ("P01", "P14")]) + "\n")
+    assert main(["validate", "--model", str(model_file), "--poses", str(data / "poses.csv"), "--modes", str(modes),
+                 "--frf", str(data), "--out", str(out), "--band", "10", "220"]) == 0
+    summary = json.loads((out / "validation.json").read_text())
+    assert summary["frf_target"] == "measured"
+    truth = _truth("truth_train.csv")
+    for r in summary["frf"]:
+        # the measured power-sum peaks are modes of the truth (within a line) ...
+        assert sum(np.min(np.abs(truth[r["pose"]] / f - 1)) < 0.003 for f in r["target_peaks_hz"]) >= 3
+        # ... and the calibrated model's nearest peaks fall on them; the nominal's do not
+        assert r["calibrated"]["peak_rms_pct"] < 0.3, r  # seen: 0.000 % (P01), 0.066 % (P14)
+        assert r["nominal"]["peak_rms_pct"] > 10
+        assert r["calibrated"]["db_rms"] < r["nominal"]["db_rms"] / 3  # seen: 0.94, 1.90 against 13.5, 15.9 dB
+
+
+@pytest.mark.parametrize("extra, message", [
+    (["--ref", "p1:z"], "give --out"),
+    (["--out", "OUT"], "give --sensors"),
+    (["--out", "OUT", "--sensors", "S", "--ref", "nope:z"], "the hammer must be at a sensor"),
+])
+def test_validate_frf_bad_input_exits_2(tmp_path, capsys, model_file, extra, message):
+    extra = [str(tmp_path / "val") if a == "OUT" else str(EXAMPLE / "train" / "sensors.csv") if a == "S" else a
+             for a in extra]
+    assert main(["validate", "--model", str(model_file), "--poses", str(EXAMPLE / "heldout" / "poses.csv"),
+                 "--modes", str(EXAMPLE / "truth_heldout.csv"), *extra]) == 2
+    err = capsys.readouterr().err
+    assert message in err and "Traceback" not in err
+    assert not (tmp_path / "val").exists()
+
+
+def test_validate_out_needs_a_damped_model(tmp_path, capsys):
+    path = tmp_path / "m.json"
+    save_model(build_model(elements_per_rod=2), path)
+    assert main(["validate", "--model", str(path), "--poses", str(EXAMPLE / "heldout" / "poses.csv"),
+                 "--modes", str(EXAMPLE / "truth_heldout.csv"), "--sensors", str(EXAMPLE / "train" / "sensors.csv"),
+                 "--ref", "p1:z", "--out", str(tmp_path / "val")]) == 2
+    assert "needs damping" in capsys.readouterr().err

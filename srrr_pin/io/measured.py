@@ -375,6 +375,9 @@ def write_measured(folder, data: MeasuredData) -> Path:
 def read_measured(folder, parameters=None) -> MeasuredData:
     """Read and validate a measured-data folder.
 
+    A folder with a subfolder ``modes/`` holds its modes as UFF (``modes/<pose>.uff``, dataset 55)
+    and is read by :func:`srrr_pin.io.uff.read_modes_uff_folder`.
+
     Parameters
     ----------
     folder : str or Path
@@ -384,6 +387,10 @@ def read_measured(folder, parameters=None) -> MeasuredData:
     folder = Path(folder)
     if not folder.is_dir():
         raise DataFormatError("not a folder", folder)
+    if (folder / "modes").is_dir():  # identified modes as UFF dataset 55 (conventions.md)
+        from .uff import read_modes_uff_folder
+
+        return read_modes_uff_folder(folder, parameters)
     poses = read_poses(folder / "poses.csv", parameters)
     sensors = read_sensors(folder / "sensors.csv")
     modes = read_modes(folder / "modes.csv", [p.name for p in poses])

@@ -784,6 +784,72 @@ def read_uff_modes(path) -> tuple:
     return freq[order], np.array(shapes)[order], nodes.copy(), (None if np.all(damping == 0.0) else damping)
 
 
+def is_modal_uff_folder(path) -> bool:
+    """Whether ``path`` holds identified modes as UFF (a subfolder ``modes/``) instead of ``modes.csv``."""
+    return Path(path).is_dir() and (Path(path) / "modes").is_dir()
+
+
+def read_modes_uff_folder(path, parameters=None):
+    """A measured-data folder whose modes are UFF: ``poses.csv``, ``sensors.csv`` (with ``node``), ``modes/<pose>.uff``.
+
+    Each ``modes/<pose>.uff`` holds the pose's identified modes as dataset 55 (normal or complex
+    modes, 3 translations per node), with the geometry (15 or 2411) where the exporting tool writes
+    one.  Node numbers map to sensors through ``sensors.csv`` ``node``.  Modes are labelled 1, 2, ...
+    in ascending frequency; a sensor that a file does not give has NaN shapes there; damping ratios
+    are read when a file gives any.
+
+    Parameters
+    ----------
+    path : str or Path
+    parameters : Parameters, optional
+        Geometry for the reachability check of every pose.
+
+    Returns
+    -------
+    MeasuredData
+
+    Raises
+    ------
+    DataFormatError
+        The errors of the pose and sensor files and of :func:`read_uff_modes`; a pose without
+        ``modes/<pose>.uff``; a ``.uff`` file of no pose; a node that is no sensor's; a shape value
+        beyond :data:`srrr_pin.io.measured.SHAPE_VALUE_LIMIT`.  Each names the file and the record.
+    """
+    from .measured import SHAPE_VALUE_LIMIT, MeasuredData, PoseModes
+
+    folder = Path(path)
+    if not folder.is_dir():
+        raise DataFormatError("not a folder", folder)
+    if (folder / "modes.csv").exists():
+        raise DataFormatError("both modes.csv and a folder modes/: give the modes one way only", folder)
+    poses = read_poses(folder / "poses.csv", parameters)
+    sensors, nodes = read_sensor_nodes(folder / "sensors.csv")
+    by_node = {n: k for k, n in enumerate(nodes[s.name] for s in sensors)}
+    names = [p.name for p in poses]
+    modes_dir = folder / "modes"
+    for f in sorted(modes_dir.iterdir()):
+        if f.suffix.lower() == ".uff" and f.stem not in names:
+            raise DataFormatError(f"no pose {f.stem!r} in poses.csv for this modes file", f)
+    modes = {}
+    for name in names:
+        file = modes_dir / f"{name}.uff"
+        if not file.is_file():
+            raise DataFormatError(f"pose {name} of poses.csv has no modes file modes/{name}.uff", file)
+        freq, shapes, file_nodes, damping = read_uff_modes(file)
+        unknown = [int(n) for n in file_nodes if int(n) not in by_node]
+        if unknown:
+            raise DataFormatError(f"node(s) {unknown[:10]} are no sensor's node (sensors.csv column node)", file)
+        big = np.abs(shapes) > SHAPE_VALUE_LIMIT
+        if np.any(big):
+            k, j, _ = np.argwhere(big)[0]
+            raise DataFormatError(f"mode {k + 1} ({freq[k]:.6g} Hz), node {int(file_nodes[j])}: shape value beyond "
+                                  f"{SHAPE_VALUE_LIMIT:g} (a unit or export error; scale the shapes down)", file)
+        at = np.full((freq.size, len(sensors), 3), np.nan)
+        at[:, [by_node[int(n)] for n in file_nodes]] = shapes
+        modes[name] = PoseModes(np.arange(1, freq.size + 1), freq, at, damping)
+    return MeasuredData(folder, poses, list(sensors), modes)
+
+
 # --------------------------------------------------------------------------- writing modes
 
 

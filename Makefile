@@ -45,7 +45,8 @@ demo: install
 	$(BIN)/srrr-pin identify srrr_pin/data/example_frf/train --out $(OUT)/example_frf_modes --no-pictures
 	$(BIN)/srrr-pin calibrate srrr_pin/data/example_frf/train --out $(OUT)/example_frf --no-identification-pictures
 	$(BIN)/srrr-pin validate --model $(OUT)/example_frf/model.json \
-		--poses srrr_pin/data/example_frf/heldout/poses.csv --modes srrr_pin/data/example_frf/truth_heldout.csv
+		--poses srrr_pin/data/example_frf/heldout/poses.csv --modes srrr_pin/data/example_frf/truth_heldout.csv \
+		--sensors srrr_pin/data/example_frf/train/sensors.csv --ref p1:z --out $(OUT)/example_frf_heldout
 
 test: install-test
 	$(BIN)/ruff check srrr_pin tests bench notebooks

@@ -301,7 +301,9 @@ def cmd_calibrate(args) -> int:
         print(f"identified {n} modes at {len(identified.poses)} poses from the FRFs of {args.data_dir} "
               f"(written to {args.out}/identification/)")
     else:
-        result = run(read_measured(args.data_dir, params))
+        from .io.modal_data import read_modal_data
+
+        result = run(read_modal_data(args.data_dir, params))
         summary = write_outputs(result, args.out)
     b, a = summary["cross_validation"]["before"], summary["cross_validation"]["after"]
     print(f"{result.message}")

@@ -375,8 +375,8 @@ def write_measured(folder, data: MeasuredData) -> Path:
 def read_measured(folder, parameters=None) -> MeasuredData:
     """Read and validate a measured-data folder.
 
-    A folder with a subfolder ``modes/`` holds its modes as UFF (``modes/<pose>.uff``, dataset 55)
-    and is read by :func:`srrr_pin.io.uff.read_modes_uff_folder`.
+    This is the CSV folder; :func:`srrr_pin.io.modal_data.read_modal_data` also reads one whose
+    modes are UFF (``modes/<pose>.uff``).
 
     Parameters
     ----------
@@ -387,10 +387,6 @@ def read_measured(folder, parameters=None) -> MeasuredData:
     folder = Path(folder)
     if not folder.is_dir():
         raise DataFormatError("not a folder", folder)
-    if (folder / "modes").is_dir():  # identified modes as UFF dataset 55 (conventions.md)
-        from .uff import read_modes_uff_folder
-
-        return read_modes_uff_folder(folder, parameters)
     poses = read_poses(folder / "poses.csv", parameters)
     sensors = read_sensors(folder / "sensors.csv")
     modes = read_modes(folder / "modes.csv", [p.name for p in poses])

@@ -15,7 +15,8 @@ from srrr_pin.calibration import calibrate, selected_effects_json
 from srrr_pin.cli import main
 from srrr_pin.core.interpolation import sensor_positions
 from srrr_pin.core.model import set_pose
-from srrr_pin.io.measured import read_measured, write_measured, write_sensors
+from srrr_pin.io.measured import write_measured, write_sensors
+from srrr_pin.io.modal_data import read_modal_data
 from srrr_pin.io.uff import read_modes_uff_folder, write_modes_uff
 from srrr_pin.references.synthetic import synthesize, workspace_poses
 
@@ -58,7 +59,7 @@ def mac(a, b):
 
 def test_a_modes_uff_folder_reads_as_the_same_data(tmp_path, truth_data):
     folder = write_uff_folder(tmp_path / "uff", truth_data)
-    read = read_measured(folder)
+    read = read_modal_data(folder)
     assert [p.name for p in read.poses] == [p.name for p in truth_data.poses]
     assert [s.name for s in read.sensors] == [s.name for s in truth_data.sensors]
     for pose in truth_data.poses:
@@ -74,7 +75,7 @@ def test_a_modes_uff_folder_reads_as_the_same_data(tmp_path, truth_data):
 def test_a_modes_uff_folder_calibrates_to_the_same_answer(tmp_path, truth_data):
     folder = write_uff_folder(tmp_path / "uff", truth_data)
     runs = {}
-    for name, data in (("csv", truth_data), ("uff", read_measured(folder))):
+    for name, data in (("csv", truth_data), ("uff", read_modal_data(folder))):
         result = calibrate(data, families=["joint_compliance"], max_effects=1, n_folds=2, progress=False, workers=1)
         found = selected_effects_json(result.selected)
         runs[name] = (found, result.selected.cv.freq_rms_pct)
@@ -95,7 +96,7 @@ def test_a_modes_uff_folder_keeps_damping_and_missing_sensors(tmp_path, truth_da
     lines = (folder / "sensors.csv").read_text().splitlines()
     lines.append(lines[1].split(",", 1)[0] + "_spare," + lines[1].split(",", 1)[1].rsplit(",", 1)[0] + ",999")
     (folder / "sensors.csv").write_text("\n".join(lines) + "\n")
-    read = read_measured(folder)
+    read = read_modal_data(folder)
     shapes = read.modes[one.poses[0].name].shapes
     assert np.all(np.isnan(shapes[:, -1])) and np.all(np.isfinite(shapes[:, :-1]))
 
@@ -131,7 +132,7 @@ def test_a_broken_modes_uff_folder_is_refused_naming_the_file(tmp_path, truth_da
     folder = write_uff_folder(tmp_path / "uff", one)
     said = break_folder(folder, how)
     with pytest.raises(DataFormatError, match=said):
-        read_measured(folder)
+        read_modal_data(folder)
     assert main(["calibrate", str(folder), "--out", str(tmp_path / "out")]) == 2
     err = capsys.readouterr().err
     assert "Traceback" not in err and str(folder) in err and said in err

@@ -58,9 +58,8 @@ def synthesised_target(model, pose, sensors, reference, freq_hz, truth_freq_hz, 
     pose with only modal truth allows.
 
     The truth's shapes are not known there, so this checks frequencies and damping, not shapes."""
-    from ..core.frf import MODES_ABOVE
+    from ..core.frf import MODES_ABOVE, modes_up_to
     from ..core.interpolation import sensor_matrix
-    from ..core.modal import compute_modes
     from ..core.model import set_pose
     from ..correlation.pairing import pair_modes
 
@@ -68,12 +67,7 @@ def synthesised_target(model, pose, sensors, reference, freq_hz, truth_freq_hz, 
     freq_hz = np.asarray(freq_hz, dtype=float)
     data = model.createData()
     set_pose(model, data, pose)
-    n = min(model.n_dof, max(24, len(truth_freq_hz) + 6))
-    while True:
-        f, phi = compute_modes(model, data, n)
-        if f[-1] >= MODES_ABOVE * freq_hz.max() or n == model.n_dof:
-            break
-        n = min(model.n_dof, 2 * n)
+    f, phi = modes_up_to(model, data, MODES_ABOVE * freq_hz.max(), start=max(24, len(truth_freq_hz) + 6))
     zeta = model.damping_ratios(f)
     idx = list(pair_modes(truth_freq_hz, f).index)
     f, zeta = f.copy(), np.asarray(zeta, dtype=float).copy()

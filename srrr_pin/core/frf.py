@@ -44,6 +44,27 @@ def accelerance(freq_hz, mode_freq_hz, zeta, phi_resp, phi_ref) -> np.ndarray:
     return (phi_resp * phi_ref[None, :]) @ (-w[None, :] ** 2 / den)
 
 
+def modes_up_to(model, data, top_hz: float, start: int = 24) -> tuple:
+    """The lowest modes of ``model`` at the pose set in ``data``, as many as reach ``top_hz`` (or all of them).
+
+    Starts with ``start`` modes and doubles until the highest is at or above ``top_hz`` (Hz).
+
+    Returns
+    -------
+    freq_hz : ndarray, shape (m,)
+    phi : ndarray, shape (n, m)
+        Mass-normalised mode shapes.
+    """
+    from .modal import compute_modes
+
+    n = min(model.n_dof, int(start))
+    while True:
+        f, phi = compute_modes(model, data, n)
+        if f[-1] >= top_hz or n == model.n_dof:
+            return f, phi
+        n = min(model.n_dof, 2 * n)
+
+
 def predict_frf(model, pose, sensors, reference, freq_hz, n_modes: int | None = None) -> PredictedFrf:
     """Accelerance of ``model`` at ``pose`` at every direction of ``sensors`` for a hammer at ``reference``.
 
@@ -84,12 +105,7 @@ def predict_frf(model, pose, sensors, reference, freq_hz, n_modes: int | None = 
     data = model.createData()
     set_pose(model, data, pose)
     if n_modes is None:
-        n_modes = min(model.n_dof, 24)
-        while True:
-            f, phi = compute_modes(model, data, n_modes)
-            if f[-1] >= MODES_ABOVE * freq_hz.max() or n_modes == model.n_dof:
-                break
-            n_modes = min(model.n_dof, 2 * n_modes)
+        f, phi = modes_up_to(model, data, MODES_ABOVE * freq_hz.max())
         keep = f <= max(MODES_ABOVE * freq_hz.max(), f[0])
         f, phi = f[keep], phi[:, keep]
     else:

@@ -1,27 +1,18 @@
 """``srrr-pin identify``: an FRF folder (UFF 58) to the measured-data folder of the spec, on the bundled example."""
 
-import csv
 import json
 import shutil
 from pathlib import Path
 
 import numpy as np
 import pytest
+from example_frf import EXAMPLE, read_truth
 
 from srrr_pin.cli import main
 from srrr_pin.io.measured import read_measured
 
-EXAMPLE = Path(__file__).resolve().parents[1] / "srrr_pin" / "data" / "example_frf"
 TRAIN = EXAMPLE / "train"
 BAND = ("10", "220")
-
-
-def truth() -> dict:
-    out = {}
-    with open(EXAMPLE / "truth_train.csv") as fh:
-        for row in csv.DictReader(fh):
-            out.setdefault(row["pose"], []).append((float(row["freq_hz"]), float(row["damping_ratio"])))
-    return {k: np.array(v) for k, v in out.items()}
 
 
 def subset(tmp_path, names) -> Path:
@@ -45,7 +36,7 @@ def test_identify_example_train_frequencies_within_0p2_percent(tmp_path, capsys)
     assert measured.has_damping and len(measured.poses) == 12
     report = json.loads((out / "identification.json").read_text())
     assert set(report["poses"]) == {p.name for p in measured.poses}
-    t = truth()
+    t = read_truth()
     errors, damping_errors = [], []
     for p in measured.poses:
         f_true, z_true = t[p.name][:, 0], t[p.name][:, 1]

@@ -6,28 +6,17 @@ calibrated model": foot_compliance 2.00e7 / 5.00e6 N/m, joint_mass 0.80 kg at B 
 alpha 7.10 1/s, beta 1.235e-5 s), rebuilt here so that the test does not run a 2-minute calibration.
 """
 
-import csv
 import json
-from pathlib import Path
 
 import numpy as np
 import pytest
+from example_frf import EXAMPLE, read_truth
 from test_cli_calibrate_frf import subset
 
 from srrr_pin import FootCompliance, JointMass, build_model
 from srrr_pin.cli import main
 from srrr_pin.core.damping import Rayleigh
 from srrr_pin.io.model_file import save_model
-
-EXAMPLE = Path(__file__).resolve().parents[1] / "srrr_pin" / "data" / "example_frf"
-
-
-def _truth(name) -> dict:
-    out = {}
-    with open(EXAMPLE / name) as fh:
-        for row in csv.DictReader(fh):
-            out.setdefault(row["pose"], []).append(float(row["freq_hz"]))
-    return {k: np.array(v) for k, v in out.items()}
 
 
 @pytest.fixture(scope="module")
@@ -47,7 +36,7 @@ def test_heldout_frfs_from_the_truths_frequencies_and_damping(tmp_path, capsys, 
     assert "wrote" in capsys.readouterr().out
     summary = json.loads((out / "validation.json").read_text())
     assert summary["frf_target"] == "truth f and zeta, model shapes"
-    truth = _truth("truth_heldout.csv")
+    truth = read_truth("truth_heldout.csv", damping=False)
     assert [r["pose"] for r in summary["frf"]] == list(truth)
     for r in summary["frf"]:
         f_true = truth[r["pose"]]
@@ -77,7 +66,7 @@ def test_heldout_frfs_against_a_measured_frf_folder(tmp_path, model_file):
                  "--frf", str(data), "--out", str(out), "--band", "10", "220"]) == 0
     summary = json.loads((out / "validation.json").read_text())
     assert summary["frf_target"] == "measured"
-    truth = _truth("truth_train.csv")
+    truth = read_truth("truth_train.csv", damping=False)
     for r in summary["frf"]:
         # the measured power-sum peaks are modes of the truth (within a line) ...
         assert sum(np.min(np.abs(truth[r["pose"]] / f - 1)) < 0.003 for f in r["target_peaks_hz"]) >= 3

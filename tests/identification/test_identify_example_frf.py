@@ -17,19 +17,17 @@ one group: with one reference such a group can be one identified mode.  Asserted
 * every excited group is identified (one of its modes within 0.2 %).
 """
 
-import csv
 import functools
-from pathlib import Path
 
 import numpy as np
 import pytest
+from example_frf import EXAMPLE, read_truth
 from frf_synthetic import truth_excitation
 
 from srrr_pin.identification import identify_pose
 from srrr_pin.identification.identify import SNR_WEAK
 from srrr_pin.io.uff import read_frf_folder
 
-EXAMPLE = Path(__file__).resolve().parents[2] / "srrr_pin" / "data" / "example_frf"  # the bundled copy
 BAND = (10.0, 220.0)
 
 
@@ -37,14 +35,6 @@ BAND = (10.0, 220.0)
 def frf_data():
     """The training FRF folder, read by the project's UFF reader."""
     return read_frf_folder(EXAMPLE / "train")
-
-
-def _truth() -> dict:
-    out = {}
-    with open(EXAMPLE / "truth_train.csv") as fh:
-        for row in csv.DictReader(fh):
-            out.setdefault(row["pose"], []).append((float(row["freq_hz"]), float(row["damping_ratio"])))
-    return {k: np.array(v) for k, v in out.items()}
 
 
 def groups(f, zeta) -> list:
@@ -60,7 +50,7 @@ def groups(f, zeta) -> list:
 
 def assess(pose: str):
     """Identify ``pose``; return (identified, truth (n, 2), excitation (n,), groups)."""
-    truth = _truth()[pose]
+    truth = read_truth()[pose]
     fs = frf_data().frfs[pose]
     idf = identify_pose(fs, *BAND)
     f, z = truth[:, 0], truth[:, 1]
@@ -72,7 +62,7 @@ def assess(pose: str):
     return idf, truth, snr, groups(f, z)
 
 
-POSES = sorted(_truth())
+POSES = sorted(read_truth())
 
 
 @pytest.mark.parametrize("pose", POSES)

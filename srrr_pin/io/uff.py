@@ -583,6 +583,25 @@ def is_frf_folder(path) -> bool:
     return Path(path).is_dir() and (Path(path) / "frf").is_dir()
 
 
+def pose_files(folder: Path, sub: str, names, what: str) -> dict:
+    """pose -> ``folder/sub/<pose>.uff`` for every pose of ``names``, checked both ways.
+
+    Raises
+    ------
+    DataFormatError
+        A ``.uff`` file in ``sub/`` of no pose; a pose without its file (``what``: "FRF", "modes").
+    """
+    for f in sorted((folder / sub).iterdir()):
+        if f.suffix.lower() == ".uff" and f.stem not in names:
+            raise DataFormatError(f"no pose {f.stem!r} in poses.csv for this {what} file", f)
+    files = {}
+    for name in names:
+        files[name] = folder / sub / f"{name}.uff"
+        if not files[name].is_file():
+            raise DataFormatError(f"pose {name} of poses.csv has no {what} file {sub}/{name}.uff", files[name])
+    return files
+
+
 def read_frf_folder(path, leave_out_nodes=(), parameters=None) -> FrfData:
     """Read and check an FRF folder: ``poses.csv``, ``sensors.csv`` (with ``node``), ``frf/<pose>.uff``.
 
@@ -614,10 +633,7 @@ def read_frf_folder(path, leave_out_nodes=(), parameters=None) -> FrfData:
     frf_dir = folder / "frf"
     if not frf_dir.is_dir():
         raise DataFormatError("no folder frf/ (an FRF folder holds frf/<pose>.uff for every pose)", folder)
-    names = [p.name for p in poses]
-    for f in sorted(frf_dir.iterdir()):
-        if f.suffix.lower() == ".uff" and f.stem not in names:
-            raise DataFormatError(f"no pose {f.stem!r} in poses.csv for this FRF file", f)
+    files = pose_files(folder, "frf", [p.name for p in poses], "FRF")
     leave = set()
     owner = {n: name for name, n in nodes.items()}
     for n in leave_out_nodes:
@@ -627,10 +643,7 @@ def read_frf_folder(path, leave_out_nodes=(), parameters=None) -> FrfData:
                                   "sensor has (to drop a sensor, remove it from sensors.csv)", folder / "sensors.csv")
         leave.add(n)
     frfs, left_out, seen_nodes = {}, [], set()
-    for name in names:
-        file = frf_dir / f"{name}.uff"
-        if not file.is_file():
-            raise DataFormatError(f"pose {name} of poses.csv has no FRF file frf/{name}.uff", file)
+    for name, file in files.items():
         records, _ = read_frf_file(file)
         seen_nodes.update(rec["node"] for rec in records)
         frfs[name], dropped = frf_set(name, records, sensors, nodes, leave, file)
@@ -825,16 +838,8 @@ def read_modes_uff_folder(path, parameters=None):
     poses = read_poses(folder / "poses.csv", parameters)
     sensors, nodes = read_sensor_nodes(folder / "sensors.csv")
     by_node = {n: k for k, n in enumerate(nodes[s.name] for s in sensors)}
-    names = [p.name for p in poses]
-    modes_dir = folder / "modes"
-    for f in sorted(modes_dir.iterdir()):
-        if f.suffix.lower() == ".uff" and f.stem not in names:
-            raise DataFormatError(f"no pose {f.stem!r} in poses.csv for this modes file", f)
     modes = {}
-    for name in names:
-        file = modes_dir / f"{name}.uff"
-        if not file.is_file():
-            raise DataFormatError(f"pose {name} of poses.csv has no modes file modes/{name}.uff", file)
+    for name, file in pose_files(folder, "modes", [p.name for p in poses], "modes").items():
         freq, shapes, file_nodes, damping = read_uff_modes(file)
         unknown = [int(n) for n in file_nodes if int(n) not in by_node]
         if unknown:

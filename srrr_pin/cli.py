@@ -313,17 +313,10 @@ def cmd_calibrate(args) -> int:
 
 
 def _identify_frf(args, parameters=None) -> tuple:
-    """Read the FRF folder ``args.data_dir`` and identify it over ``--band``: ``(measured, report)``."""
-    from .identification import default_band, identify
-    from .io.uff import read_frf_folder
+    """The FRF folder ``args.data_dir`` identified over ``--band``: ``(measured, report)``."""
+    from .identification import identify_folder
 
-    if args.band is not None:
-        lo, hi = args.band
-        if not (math.isfinite(lo) and math.isfinite(hi) and 0 <= lo < hi):
-            raise SrrrPinError(f"--band must be two finite frequencies LO < HI in Hz, got {lo:g} {hi:g}")
-    frf_data = read_frf_folder(args.data_dir, leave_out_nodes=args.leave_out_nodes or (), parameters=parameters)
-    lo, hi = args.band if args.band is not None else default_band(frf_data)
-    return identify(frf_data, lo, hi)
+    return identify_folder(args.data_dir, args.band, args.leave_out_nodes, parameters)
 
 
 def _add_identify_options(p: argparse.ArgumentParser, what: str) -> None:

@@ -471,3 +471,44 @@ def identify(frf_data, lower_hz: float, upper_hz: float, weak: str = "frequency"
     if not poses:
         raise IdentificationError(f"no mode identified at any pose ({skipped})")
     return MeasuredData(None, poses, sensors, modes), Report(identified, skipped, tuple(frf_data.left_out), weak)
+
+
+def identify_folder(path, band=None, leave_out_nodes=(), parameters=None, **options) -> tuple:
+    """Read an FRF folder (``poses.csv``, ``sensors.csv``, ``frf/<pose>.uff``) and identify every pose.
+
+    Parameters
+    ----------
+    path : str or Path
+        The FRF folder (:func:`srrr_pin.io.uff.read_frf_folder`).
+    band : (float, float), optional
+        The identification band (Hz), ``0 <= lo < hi``; default the band every pose's FRFs cover
+        (:func:`~srrr_pin.identification.output.default_band`).
+    leave_out_nodes : sequence of int
+        UFF nodes of no sensor whose records to leave out (named in the report).
+    parameters : Parameters, optional
+        Geometry for the reachability check of every pose.
+    **options
+        Passed to :func:`identify`.
+
+    Returns
+    -------
+    measured : MeasuredData
+    report : Report
+
+    Raises
+    ------
+    IdentificationError
+        A band that is not two finite frequencies ``0 <= lo < hi``; the errors of :func:`identify`.
+    DataFormatError
+        The errors of :func:`~srrr_pin.io.uff.read_frf_folder`.
+    """
+    from ..io.uff import read_frf_folder
+    from .output import default_band
+
+    if band is not None:
+        lo, hi = band
+        if not (math.isfinite(lo) and math.isfinite(hi) and 0 <= lo < hi):
+            raise IdentificationError(f"--band must be two finite frequencies LO < HI in Hz, got {lo:g} {hi:g}")
+    frf_data = read_frf_folder(path, leave_out_nodes=leave_out_nodes or (), parameters=parameters)
+    lo, hi = band if band is not None else default_band(frf_data)
+    return identify(frf_data, lo, hi, **options)

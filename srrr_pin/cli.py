@@ -453,24 +453,10 @@ def cmd_validate(args) -> int:
         print(f"{label:8s} frequency error on {len(poses)} poses ({m.n_f} modes): RMS {m.freq_rms_pct:.3f} %, "
               f"max {m.freq_max_pct:.3f} %")
     if args.out is not None:  # FRFs at the held-out poses: measured (--frf) or from the truth's f and zeta
-        from .calibration.frf_compare import heldout_comparisons, write_heldout
+        from .calibration.frf_compare import heldout_frfs, write_heldout
 
-        frf_data, sensors = None, None
-        if args.frf is not None:
-            from .io.uff import read_frf_folder
-
-            frf_data = read_frf_folder(args.frf, parameters=model.parameters)
-        else:
-            from .io.uff import read_sensor_nodes
-
-            if args.sensors is None or args.ref is None:
-                raise SrrrPinError("validate --out without --frf synthesises the truth's FRFs: give --sensors "
-                                   "SENSORS.csv and --ref SENSOR:DIR (the hammer)")
-            sensors = list(read_sensor_nodes(args.sensors, required=False)[0])
-        if args.band is not None and not (math.isfinite(args.band[0]) and 0 < args.band[0] < args.band[1]):
-            raise SrrrPinError(f"--band must be two finite frequencies 0 < LO < HI in Hz, got {args.band}")
-        comparisons = heldout_comparisons(model, poses, modes, frf_data, sensors,
-                                          None if args.ref is None else _reference(args.ref), args.band)
+        comparisons = heldout_frfs(model, poses, modes, args.frf, args.sensors,
+                                   None if args.ref is None else _reference(args.ref), args.band)
         summary = write_heldout(args.out, comparisons, rows)
         for r in summary["frf"]:
             print(f"{r['pose']}: FRF peaks {', '.join(f'{f:.2f}' for f in r['target_peaks_hz'])} Hz; dB RMS "

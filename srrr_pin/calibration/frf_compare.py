@@ -198,6 +198,38 @@ def heldout_comparisons(model, poses, modes=None, frf_data=None, sensors=None, r
     return out
 
 
+def heldout_frfs(model, poses, modes, frf_folder=None, sensors_file=None, reference=None, band=None) -> list:
+    """:func:`heldout_comparisons` from files: the measured FRFs of the folder ``frf_folder`` or, without one,
+    FRFs synthesised from ``modes`` (the truth's f and zeta) at the sensors of ``sensors_file`` for a hammer at
+    ``reference`` (``(sensor, 'x'|'y'|'z')``) over ``band`` (Hz, ``0 < lo < hi``; optional).
+
+    Raises
+    ------
+    SrrrPinError
+        Synthesised FRFs without ``sensors_file`` or ``reference``; a bad band; the errors of the FRF
+        folder's or sensor file's reader and of :func:`heldout_comparisons`.
+    """
+    import math
+
+    from ..errors import SrrrPinError
+
+    if band is not None and not (math.isfinite(band[0]) and math.isfinite(band[1]) and 0 < band[0] < band[1]):
+        raise SrrrPinError(f"--band must be two finite frequencies 0 < LO < HI in Hz, got {list(band)}")
+    frf_data, sensors = None, None
+    if frf_folder is not None:
+        from ..io.uff import read_frf_folder
+
+        frf_data = read_frf_folder(frf_folder, parameters=model.parameters)
+    else:
+        from ..io.uff import read_sensor_nodes
+
+        if sensors_file is None or reference is None:
+            raise SrrrPinError("validate --out without --frf synthesises the truth's FRFs: give --sensors "
+                               "SENSORS.csv and --ref SENSOR:DIR (the hammer)")
+        sensors = list(read_sensor_nodes(sensors_file, required=False)[0])
+    return heldout_comparisons(model, poses, modes, frf_data, sensors, reference, band)
+
+
 def write_heldout(folder, comparisons, freq_rows: dict) -> dict:
     """Write ``validation.json`` (frequency errors ``freq_rows``: label -> Metrics, and the FRF errors per
     pose), ``validation.md`` (both tables) and ``frf_heldout.png`` into the folder ``folder``, whole or not at

@@ -57,7 +57,10 @@ def plot_fit(idf, path, sensors=None) -> Path:
     names = list(dict.fromkeys(s for s, _ in idf.channels)) if sensors is None else \
         [getattr(s, "name", s) for s in sensors]
     index = {c: k for k, c in enumerate(idf.channels)}
-    fig, axes = plt.subplots(len(names), 3, figsize=(10, 1.25 * len(names) + 0.8), sharex=True, squeeze=False)
+    from matplotlib.ticker import LogLocator, NullLocator
+
+    height = 1.25 * len(names) + 0.8
+    fig, axes = plt.subplots(len(names), 3, figsize=(10, height), sharex=True, squeeze=False)
     for i, name in enumerate(names):
         for j, dof in enumerate("xyz"):
             ax = axes[i, j]
@@ -69,10 +72,14 @@ def plot_fit(idf, path, sensors=None) -> Path:
                 ax.semilogy(idf.fit_freq_hz, np.abs(idf.synthesised[k]), color="tab:red", lw=0.7, ls="--")
             ax.set_title(f"{name} {dof}", fontsize=7, pad=2)
             ax.tick_params(labelsize=6)
+            if k is not None:  # log ticks of 33 panels were most of the picture's time: majors only, few
+                ax.yaxis.set_major_locator(LogLocator(numticks=4))
+                ax.yaxis.set_minor_locator(NullLocator())
     for ax in axes[-1]:
         ax.set_xlabel("frequency (Hz)", fontsize=7)
     fig.suptitle(f"pose {idf.pose}: |H| measured (grey) and synthesised (red dashed), m/s^2/N", fontsize=9)
-    fig.tight_layout()
+    # fixed margins (inches over the figure's height): tight_layout measured every tick label of every panel
+    fig.subplots_adjust(left=0.07, right=0.99, top=1 - 0.65 / height, bottom=0.45 / height, hspace=0.55, wspace=0.2)
     fig.savefig(path, dpi=80)
     plt.close(fig)
     return Path(path)

@@ -46,16 +46,19 @@ def poses_from_args(args, model) -> list:
 
 
 def cmd_urdf(args) -> int:
-    from .core.parameters import Parameters
-    from .core.urdf import urdf_string, write_urdf
+    from .arm.urdf import model_urdf_string
     from .io.model_file import load_model
 
-    params = load_model(args.model).parameters if args.model else Parameters()
+    model = load_model(args.model) if args.model else None
+    text = model_urdf_string(model)
     if args.out is None:
-        sys.stdout.write(urdf_string(params))
-    else:
-        write_urdf(args.out, params)
-        print(f"wrote {args.out}", file=sys.stderr)
+        sys.stdout.write(text)
+        return 0
+    args.out.write_text(text)
+    arm = getattr(model, "arm", None)
+    more = f" (the 4SRRR and the arm {arm.name}: links arm.<name>, fixed on the platform at mount " \
+           f"{list(arm.spec.mount)} m)" if arm is not None else ""
+    print(f"wrote {args.out}{more}", file=sys.stderr)
     return 0
 
 
@@ -555,9 +558,10 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="srrr-pin", description=__doc__.split("\n")[0])
     sub = parser.add_subparsers(dest="command", required=True)
 
-    p = sub.add_parser("urdf", help="write the generated 4SRRR URDF")
+    p = sub.add_parser("urdf", help="write the generated URDF: the 4SRRR, with the arm of a hybrid model file")
     p.add_argument("--out", type=Path, default=None, help="output file (default: stdout)")
-    p.add_argument("--model", type=Path, default=None, help="model file whose parameters to use")
+    p.add_argument("--model", type=Path, default=None,
+                   help="model file whose parameters (and arm, if it has one) to use")
     p.set_defaults(func=cmd_urdf)
 
     p = sub.add_parser("modes", help="natural frequencies at poses")

@@ -71,6 +71,45 @@ def link_point_map(model, data, link: str, uvw) -> LocalMap:
     return LocalMap(gamma.cols, Rw @ point @ gamma.values, gamma.n)
 
 
+def link_motion_map(model, data, link: str) -> LocalMap:
+    """Gamma of arm link ``link``'s small rigid motion in world axes: shape (6, n).
+
+    Rows 0-2: the displacement of the link frame's origin, rows 3-5: its rotation
+    (rad), both in world axes: the link's Jacobian at q (``pin.LOCAL``) times
+    :func:`arm_map`, turned by the platform's orientation times the link's in the
+    root frame.  A point r (world axes, from the origin) of the link moves by
+    ``rows[:3] + rows[3:] x r`` (:func:`link_point_map` of that point).
+    """
+    arm = _arm_of(model, data)
+    J, placement = link_frame(arm, link)
+    gamma = arm_map(arm, model.layout, data.geometry)
+    Rw = data.geometry.rotation @ placement[:3, :3]
+    return LocalMap(gamma.cols, _turn(Rw.T) @ J @ gamma.values, gamma.n)
+
+
+def link_placement(model, data, link: str) -> np.ndarray:
+    """World placement (4, 4) of arm link ``link``'s frame at the pose (and arm q) of ``data``."""
+    arm = _arm_of(model, data)
+    _, placement = link_frame(arm, link)
+    T = np.eye(4)
+    T[:3, :3] = data.geometry.rotation @ placement[:3, :3]
+    T[:3, 3] = data.geometry.origin + data.geometry.rotation @ (np.asarray(arm.spec.mount, dtype=float)
+                                                                + placement[:3, 3])
+    return T
+
+
+def link_children(arm) -> dict:
+    """link -> the links its URDF joints carry (fixed or revolute), from the arm's URDF; every link a key."""
+    import xml.etree.ElementTree as ET
+
+    out = {link: [] for link in arm_links(arm)}
+    for joint in ET.parse(arm.urdf).getroot().findall("joint"):
+        parent, child = joint.find("parent").get("link"), joint.find("child").get("link")
+        if parent in out and child in out:
+            out[parent].append(child)
+    return out
+
+
 def link_point_position(model, geometry, link: str, uvw, pose=None) -> np.ndarray:
     """World position (m) of a point ``uvw`` in the frame of arm link ``link`` at the pose of ``geometry``.
 

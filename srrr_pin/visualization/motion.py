@@ -32,6 +32,9 @@ PLATFORM_COLOR = 0x4C72B0
 FOOT_COLOR = 0x222222
 GHOST_RGBA = (0.75, 0.75, 0.8, 0.3)
 WALL_COLOR = 0xBBBBBB
+ARM_COLOR = 0x55A868
+#: Radius (m) of the drawn arm links (cylinders between a link's frame and its children's).
+ARM_RADIUS = 0.035
 
 
 
@@ -56,6 +59,8 @@ class ModeMotion:
         Peak displacement of o, ``A d`` (m).
     platform_rotation : ndarray, shape (3,)
         Peak rotation vector of the platform, ``A theta`` (rad).
+    arm : tuple of ArmLinkMotion
+        The hybrid robot's arm links (empty without an arm).
     """
 
     number: int
@@ -65,6 +70,7 @@ class ModeMotion:
     rod_displacements: dict
     platform_translation: np.ndarray
     platform_rotation: np.ndarray
+    arm: tuple = ()
 
     @property
     def label(self) -> str:
@@ -75,6 +81,32 @@ class ModeMotion:
     def peak_displacement(self) -> float:
         """Largest drawn displacement (m)."""
         return max(float(np.linalg.norm(u, axis=1).max()) for u in self.rod_displacements.values())
+
+
+@dataclass(frozen=True)
+class ArmLinkMotion:
+    """The drawn motion of one arm link: rigid, ``x -> x + A (v + omega x (x - o))`` at the peak.
+
+    Attributes
+    ----------
+    name : str
+        The arm's URDF link name (scene node ``arm/<name>``).
+    placement : ndarray, shape (4, 4)
+        The link frame in world at rest (origin o).
+    segments : ndarray, shape (c, 3)
+        The origins of the links it carries, in its own frame (m): the drawn cylinders
+        from its origin (zero-length ones left out: nothing to draw).
+    translation : ndarray, shape (3,)
+        Peak displacement of o, ``A v`` (m, world axes).
+    rotation : ndarray, shape (3,)
+        Peak rotation vector, ``A omega`` (rad, world axes).
+    """
+
+    name: str
+    placement: np.ndarray
+    segments: np.ndarray
+    translation: np.ndarray
+    rotation: np.ndarray
 
 
 # --------------------------------------------------------------------------------------------
@@ -272,8 +304,10 @@ def mode_motions(model, data, modes, scale: float = 1.0, fraction: float = DEFAU
         disp[(limb, rod)] = rod_displacements(model, data, X, limb, rod, s)[:, :3]  # (p, 3, k)
     corners = [model.parameters.corner(limb) for limb in LIMBS]
     corner_disp = platform_displacements(model, data, X, corners)
+    links = arm_link_modes(model, data, X)
     peak = np.max([np.linalg.norm(u, axis=1).max(axis=0) for u in disp.values()]
-                  + [np.linalg.norm(corner_disp, axis=1).max(axis=0)], axis=0)  # (k,)
+                  + [np.linalg.norm(corner_disp, axis=1).max(axis=0)]
+                  + [_link_peak(*link) for link in links], axis=0)  # (k,)
     target = fraction * scale * robot_size(geometry)
     o = model.layout.o
     out = []
@@ -284,8 +318,42 @@ def mode_motions(model, data, modes, scale: float = 1.0, fraction: float = DEFAU
             rod_points=points,
             rod_displacements={key: a * u[:, :, i] for key, u in disp.items()},
             platform_translation=a * X[o:o + 3, i], platform_rotation=a * X[o + 3:o + 6, i],
+            arm=tuple(ArmLinkMotion(name, T, ends, a * twist[:3, i], a * twist[3:, i])
+                      for name, T, ends, twist in links),
         ))
     return out
+
+
+def arm_link_modes(model, data, X) -> list:
+    """The arm's links and their rigid motion in modes ``X`` (n, k): [] without an arm.
+
+    Returns
+    -------
+    list of (name, placement (4, 4), segments (c, 3), twist (6, k))
+        ``twist``: the link origin's displacement and the link's rotation in world
+        axes per mode (:func:`~srrr_pin.arm.hybrid.link_motion_map` times X).
+    """
+    if getattr(model, "arm", None) is None:
+        return []
+    from ..arm.hybrid import _arm_of, link_children, link_motion_map, link_placement
+
+    children = link_children(_arm_of(model, data))
+    placements = {link: link_placement(model, data, link) for link in children}
+    out = []
+    for link, below in children.items():
+        T = placements[link]
+        ends = [T[:3, :3].T @ (placements[c][:3, 3] - T[:3, 3]) for c in below]
+        ends = np.array([e for e in ends if np.linalg.norm(e) > 1e-9]).reshape(-1, 3)
+        G = link_motion_map(model, data, link)
+        out.append((link, T, ends, G.values @ X[G.cols]))
+    return out
+
+
+def _link_peak(name, T, ends, twist) -> np.ndarray:
+    """Largest displacement (m) per mode of a link's origin and drawn segment ends; shape (k,)."""
+    r = np.vstack([np.zeros(3), ends @ T[:3, :3].T])  # (c + 1, 3), world axes from the origin
+    u = twist[None, :3, :] + np.cross(twist[None, 3:, :], r[:, :, None], axis=1)
+    return np.linalg.norm(u, axis=1).max(axis=0)
 
 
 # --------------------------------------------------------------------------------------------

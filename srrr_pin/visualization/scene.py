@@ -10,6 +10,11 @@ displacement, as FE post-processors animate modes:
   :func:`srrr_pin.core.interpolation.platform_displacements`), drawn exactly: a rotation by
   ``atan|theta|`` about ``theta`` with a stretch of ``sqrt(1 + |theta|^2)`` normal to it,
   so that the rods stay attached to its corners at any amplitude;
+* the hybrid robot's arm links (a model with an ``arm``) move rigidly, each with its
+  small rigid motion from the mode through the Gamma the model assembles the arm with
+  (:func:`srrr_pin.arm.hybrid.link_motion_map`), drawn exactly as the platform is: a
+  point x of a link is drawn at ``x + A sin(2 pi t / T) (v + omega x (x - o))``; each
+  link is a sphere at its frame's origin and cylinders to the origins of the links it carries;
 * the feet stay where the model keeps them (fixed, unless a ``foot_compliance`` effect
   lets them move);
 * the undeformed robot is drawn from the generated URDF through Pinocchio's
@@ -45,6 +50,8 @@ import numpy as np
 from ..core.parameters import JOINT_NAMES, LIMBS, ROD_NAMES
 from ..errors import SrrrPinError
 from .motion import (
+    ARM_COLOR,
+    ARM_RADIUS,
     CAMERA_DIRECTION,
     CAMERA_DISTANCE,
     DISPLAY_PERIOD_S,
@@ -199,9 +206,45 @@ def build_scene(vis, model, data, motions, undeformed: bool = True) -> int:
             frame.set_transform(T)
             frame.set_property("scale", "vector3", [float(v) for v in k])
         vis[path].set_transform(_translation(geometry.origin))
+        for link in m.arm:
+            _draw_arm_link(scene, anim, phases, f"{root}/arm/{link.name}", link)
     if motions:
         vis.set_animation(anim, play=True, repetitions=math.inf)
     return scene.meshes
+
+
+def _draw_arm_link(scene, anim, phases, path, link) -> None:
+    """One arm link, moving rigidly: its exact linear field as the platform's (rotation and stretch, see above).
+
+    Node ``path``: rotation ``R Q`` and stretch ``(k, k, 1)`` at ``o + s A v``; its child
+    ``frame``: ``Q^T R_link`` (static); under it, the link's cylinders and a sphere at its origin.
+    """
+    import meshcat.geometry as mg
+
+    vis = scene.vis
+    Q = platform_frame(link.rotation)
+    inner = np.eye(4)
+    inner[:3, :3] = Q.T @ link.placement[:3, :3]
+    vis[f"{path}/frame"].set_transform(inner)
+    scene.put(f"{path}/frame/origin", mg.Sphere(1.1 * ARM_RADIUS), _material(ARM_COLOR), np.eye(4))
+    for j, end in enumerate(link.segments):
+        # a cylinder's axis is y: start from -y where the segment points that way (rotation_between's one gap)
+        rest = np.eye(3) if end[1] > -0.5 * np.linalg.norm(end) else np.diag([-1.0, -1.0, 1.0])
+        T, length = segment_transform(np.zeros(3), end, rest)
+        scene.put(f"{path}/frame/{j}", mg.Cylinder(1.0, ARM_RADIUS), _material(ARM_COLOR), T)
+        vis[f"{path}/frame/{j}"].set_property("scale", [1.0, length, 1.0])
+    for f, s in enumerate(phases):
+        R, k = platform_motion(s * link.rotation, Q)
+        T = np.eye(4)
+        T[:3, :3] = R
+        T[:3, 3] = link.placement[:3, 3] + s * link.translation
+        frame = anim.at_frame(vis, f)[path]
+        frame.set_transform(T)
+        frame.set_property("scale", "vector3", [float(v) for v in k])
+    rest = np.eye(4)
+    rest[:3, :3] = Q
+    rest[:3, 3] = link.placement[:3, 3]
+    vis[path].set_transform(rest)
 
 
 def _translation(x) -> np.ndarray:

@@ -49,6 +49,8 @@ def cmd_urdf(args) -> int:
     from .arm.urdf import model_urdf_string
     from .io.model_file import load_model
 
+    if args.out is not None and not args.out.absolute().parent.is_dir():
+        raise SrrrPinError(f"--out {args.out}: folder {args.out.absolute().parent} does not exist")
     model = load_model(args.model) if args.model else None
     text = model_urdf_string(model)
     if args.out is None:

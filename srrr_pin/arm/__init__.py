@@ -3,7 +3,8 @@
 :mod:`~srrr_pin.arm.loader` loads and checks the arm (Pinocchio, free-flyer root);
 :mod:`~srrr_pin.arm.terms` puts it into the assembly (six joint-deflection coordinates,
 its mass over the platform's coordinates, its springs); :mod:`~srrr_pin.arm.hybrid`
-gives the tool-point quantities (static compliance, modal participation).
+gives the tool-point quantities (static compliance, modal participation);
+:mod:`~srrr_pin.arm.urdf` writes one URDF of the whole hybrid (``srrr-pin urdf --model``).
 """
 
 from .hybrid import ToolParticipation, tool_compliance, tool_map, tool_participation
@@ -20,9 +21,11 @@ from .loader import (
     load_arm,
 )
 from .terms import ARM_JOINTS, arm_map, arm_terms
+from .urdf import hybrid_urdf_string, model_urdf_string
 
 __all__ = [
     "ARMS", "ARM_JOINTS", "ArmModel", "ArmSpec", "DEFAULT_JOINT_STIFFNESS", "DEFAULT_Q_DEG",
     "EXAMPLE_ROBOT_DATA_VERSION", "ToolParticipation", "arm_from_dict", "arm_map", "arm_terms", "arm_urdf_path",
-    "example_robot_data_dir", "load_arm", "tool_compliance", "tool_map", "tool_participation",
+    "example_robot_data_dir", "hybrid_urdf_string", "load_arm", "model_urdf_string", "tool_compliance", "tool_map",
+    "tool_participation",
 ]

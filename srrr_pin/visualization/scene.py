@@ -231,8 +231,8 @@ def _draw_arm_link(scene, anim, phases, path, link) -> None:
         # a cylinder's axis is y: start from -y where the segment points that way (rotation_between's one gap)
         rest = np.eye(3) if end[1] > -0.5 * np.linalg.norm(end) else np.diag([-1.0, -1.0, 1.0])
         T, length = segment_transform(np.zeros(3), end, rest)
+        T[:3, 1] *= length  # the length in the matrix: a page's set_property may land before its set_transform
         scene.put(f"{path}/frame/{j}", mg.Cylinder(1.0, ARM_RADIUS), _material(ARM_COLOR), T)
-        vis[f"{path}/frame/{j}"].set_property("scale", [1.0, length, 1.0])
     for f, s in enumerate(phases):
         R, k = platform_motion(s * link.rotation, Q)
         T = np.eye(4)

@@ -75,6 +75,14 @@ def test_the_drawn_tool_point_moves_by_the_models_gamma(page):
         ends = [_placement(tracks[path], PEAK) @ _static(commands, path + "/frame") @ np.append(e, 1.0)
                 for e in link.segments]
         assert min(np.abs(e[:3] - (rest + u)).max() for e in ends) < 1e-12
+    # the drawn cylinders (height 1 along y) run from a link's frame to the frames it carries, at rest
+    (link,) = [a for a in m.arm if a.name == "forearm_link"]
+    path = f"/meshcat/modes/{m.label}/arm/forearm_link"
+    T = _static(commands, path) @ _static(commands, path + "/frame") @ _static(commands, path + "/frame/0")
+    tips = T @ np.array([[0.0, -0.5, 0.0, 1.0], [0.0, 0.5, 0.0, 1.0]]).T
+    wrist = link.placement @ np.append(link.segments[0], 1.0)
+    assert np.abs(tips[:, 0] - link.placement[:, 3]).max() < 1e-12 and np.abs(tips[:, 1] - wrist).max() < 1e-12
+    assert np.linalg.norm(link.segments[0]) == pytest.approx(0.39225, abs=1e-12)  # UR5 forearm
 
 
 def test_the_page_has_every_arm_link(page):

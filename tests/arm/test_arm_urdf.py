@@ -214,3 +214,11 @@ def test_cli_a_missing_mesh_of_an_arm_urdf_is_exit_2(tmp_path, capsys):
     out = capsys.readouterr()
     assert code == 2 and out.out == ""
     assert "mesh package://nowhere/l3.stl not found" in out.err and str(path.resolve()) in out.err
+
+
+def test_the_hybrid_urdf_is_well_formed_xml(hybrid):
+    import xml.dom.minidom
+
+    root = xml.dom.minidom.parse(str(hybrid[2])).documentElement
+    names = [j.getAttribute("name") for j in root.getElementsByTagName("joint")]
+    assert MOUNT_JOINT in names and sum(n.startswith("arm.") for n in names) >= 6

@@ -96,3 +96,11 @@ def test_pinocchio_free_flyer_and_joint_axes():
     for i, (su, sv) in enumerate(((1, 1), (-1, 1), (-1, -1), (1, -1)), start=1):
         x_axis = data.oMi[model.getJointId(f"limb{i}_a")].rotation[:, 0]
         assert np.allclose(x_axis, [su * math.cos(math.radians(30)), sv * math.sin(math.radians(30)), 0])
+
+
+def test_the_urdf_is_well_formed_xml():
+    """A strict XML parser reads it (an XML comment may not hold '--': the header once said 'urdf --out')."""
+    import xml.dom.minidom
+
+    root = xml.dom.minidom.parseString(urdf_string()).documentElement
+    assert root.tagName == "robot" and len(root.getElementsByTagName("joint")) == 16

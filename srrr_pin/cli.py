@@ -106,6 +106,11 @@ def cmd_modes(args) -> int:
         if not args.out.absolute().parent.is_dir():
             raise SrrrPinError(f"--out {args.out}: folder {args.out.absolute().parent} does not exist")
     model = model_from_args(args)
+    if model.dampers and _is_uff(args.out):
+        raise SrrrPinError(f"--out {args.out}: the model has joint dampers, so its modes are complex, and UFF 55 out "
+                           "of complex modes is not written (the UFF reader and calibration take real shapes); write "
+                           "--out FILE.csv (frequencies and damping ratios), or the real modes of the model without "
+                           "joint_dampers")
     if args.modes < 1 or args.modes > model.n_dof:
         raise SrrrPinError(f"--modes must lie in 1..{model.n_dof}, got {args.modes}")
     if args.tool and model.arm is None:
@@ -116,7 +121,7 @@ def cmd_modes(args) -> int:
         print(f"wrote {args.out} (geometry and {args.modes} modes at the sensors of {args.sensors})", file=sys.stderr)
     else:
         results = predict(model, poses, args.modes, progress=not args.json)
-    if model.damping is not None:
+    if model.damping is not None and not model.dampers:  # with joint dampers the complex modes carry them
         for r in results:
             r["damping_ratio"] = [float(z) for z in model.damping_ratios(r["freq_hz"])]
     tool_text = []
@@ -132,12 +137,19 @@ def cmd_modes(args) -> int:
         print(head)
         for r in results:
             print(f"{r['pose']:>12s} {r['dof']:5d}" + "".join(f"{f:11.3f}" for f in r["freq_hz"]))
-        if model.damping is not None:
+        if model.has_damping:
             print()
             zeta_head = "".join(f"{'zeta' + str(k + 1) + ' (%)':>11s}" for k in range(args.modes))
             print(f"{'pose':>12s} {'':>5s}" + zeta_head)
             for r in results:
                 print(f"{r['pose']:>12s} {'':>5s}" + "".join(f"{100 * z:11.4f}" for z in r["damping_ratio"]))
+            if model.dampers:
+                print("(joint dampers: complex modes of the state-space eigenproblem; f = |lambda| / 2 pi, "
+                      "zeta = -Re(lambda) / |lambda|)")
+            for r in results:
+                if r.get("overdamped_roots"):
+                    print(f"{r['pose']}: {len(r['overdamped_roots'])} real roots (overdamped, not modes), 1/s: "
+                          + ", ".join(f"{x:.4g}" for x in r["overdamped_roots"][:6]))
         for text in tool_text:
             print()
             print(text)
@@ -277,6 +289,9 @@ def cmd_calibrate(args) -> int:
 
         base = load_model(args.model)
         params = base.parameters
+        if base.dampers:
+            raise SrrrPinError(f"--model {args.model}: a base model with joint dampers is not supported by calibrate "
+                               "(it fits undamped frequencies and a Rayleigh law); remove 'joint_dampers'")
 
     def run(measured):
         if len(measured.poses) < 2:
@@ -381,7 +396,7 @@ def cmd_frf(args) -> int:
     if args.lines < 2:
         raise SrrrPinError(f"--lines must be >= 2, got {args.lines}")
     model = model_from_args(args)
-    if model.damping is None:
+    if not model.has_damping:
         raise SrrrPinError(f"--model {args.model}: the model has no damping, and an FRF needs it; add \"damping\": "
                            "{\"rayleigh\": {\"alpha\": a, \"beta\": b}} or {\"modal\": [zeta1, ...]} (calibrate "
                            "on data with damping ratios writes one)")
@@ -424,7 +439,8 @@ def cmd_frf(args) -> int:
     plot_bode(pred, picture)
     inside = [f for f in pred.mode_freq_hz if lo <= f <= hi]
     print(f"wrote {args.out} ({len(pred.channels)} channels x {args.lines} lines, {lo:g}-{hi:g} Hz, hammer at "
-          f"{ref[0]} {ref[1]}, {len(pred.mode_freq_hz)} modes superposed) and {picture}", file=sys.stderr)
+          f"{ref[0]} {ref[1]}, " + ("direct solve with the joint dampers" if model.dampers else
+          f"{len(pred.mode_freq_hz)} modes superposed") + f") and {picture}", file=sys.stderr)
     print("modes in the band (Hz / damping ratio %): " + ", ".join(
         f"{f:.3f}/{100 * z:.3f}" for f, z in zip(pred.mode_freq_hz, pred.mode_damping) if lo <= f <= hi)
         if inside else "no mode in the band")

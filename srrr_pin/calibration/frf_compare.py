@@ -160,6 +160,10 @@ def heldout_comparisons(model, poses, modes=None, frf_data=None, sensors=None, r
     from ..core.model import build_model
     from ..errors import SrrrPinError
 
+    if model.dampers:
+        raise SrrrPinError("validate --out draws FRFs of the nominal robot beside the model's, and the nominal robot "
+                           "has no joint compliance for the model's joint dampers: give a model with a Rayleigh or "
+                           "modal law only")
     if model.damping is None:
         raise SrrrPinError("validate --out draws FRFs: the model needs damping (a 'damping' entry, which calibrate "
                            "writes from identified damping ratios)")

@@ -1,4 +1,4 @@
-"""Predicted accelerance FRFs of a model with damping, by modal superposition.
+"""Predicted accelerance FRFs of a model with damping: modal superposition, or a direct solve with joint dampers.
 
 ``H_jk(omega) = sum_r -omega^2 phi_jr phi_kr / (omega_r^2 - omega^2 + 2 i zeta_r omega_r omega)`` (m/s^2/N)
 over the model's mass-normalised modes ``phi_r`` at the sensor directions ``j`` and the hammer direction
@@ -6,6 +6,10 @@ over the model's mass-normalised modes ``phi_r`` at the sensor directions ``j`` 
 proportional, so the undamped real modes are the modes of the damped model).  Modes above the band
 still add their (mostly stiffness-like) tail: the superposition takes every mode up to
 :data:`MODES_ABOVE` times the band's upper end.
+
+With joint dampers (non-proportional damping, complex modes) the FRF is solved directly at each line,
+``H(omega) = S (K - omega^2 M + i omega C)^-1 S^T`` (receptance, times ``-omega^2``: accelerance), with
+the full damping matrix (:func:`~srrr_pin.core.damping.damping_matrix`): exact, no modal truncation.
 """
 
 from __future__ import annotations
@@ -44,6 +48,61 @@ def accelerance(freq_hz, mode_freq_hz, zeta, phi_resp, phi_ref) -> np.ndarray:
     return (phi_resp * phi_ref[None, :]) @ (-w[None, :] ** 2 / den)
 
 
+def complex_accelerance(freq_hz, eigenvalues, psi_resp, psi_ref) -> np.ndarray:
+    """Modal superposition of complex modes: ``(i omega)^2 sum_r [psi_jr psi_kr / (i omega - lambda_r) + conj]``.
+
+    Parameters
+    ----------
+    freq_hz : array_like, shape (F,)
+    eigenvalues : array_like of complex, shape (m,)
+        Roots with positive imaginary part (1/s).
+    psi_resp : ndarray of complex, shape (C, m)
+    psi_ref : ndarray of complex, shape (m,)
+        Shapes normalised ``psi^T (2 lambda M + C) psi = 1`` (:class:`~srrr_pin.core.modal.ComplexModes`).
+
+    Returns
+    -------
+    ndarray of complex, shape (C, F)
+        Accelerance (m/s^2/N); exact when every mode (and no real root) is in the sum.
+    """
+    iw = 2j * np.pi * np.asarray(freq_hz, dtype=float)
+    lam = np.asarray(eigenvalues)[:, None]
+    R = psi_resp * psi_ref[None, :]  # (C, m) residues
+    return (iw ** 2)[None, :] * (R @ (1.0 / (iw[None, :] - lam)) + R.conj() @ (1.0 / (iw[None, :] - lam.conj())))
+
+
+def direct_accelerance(K, M, C, S, ref, freq_hz) -> np.ndarray:
+    """Accelerance by a direct solve at each line: ``-omega^2 S (K - omega^2 M + i omega C)^-1 S[ref]^T``.
+
+    Parameters
+    ----------
+    K, M, C : sparse or dense, shape (n, n)
+        Stiffness, mass and viscous damping.
+    S : sparse or dense, shape (R, n)
+        Rows from the coordinates to the response directions (m per coordinate unit).
+    ref : int
+        Row of ``S`` where the unit force acts (its transpose maps the force to generalised forces).
+    freq_hz : array_like, shape (F,)
+
+    Returns
+    -------
+    ndarray of complex, shape (R, F)
+        m/s^2/N.
+    """
+    import scipy.sparse as sp
+    import scipy.sparse.linalg as spla
+
+    K, M, C = (sp.csc_matrix(A) for A in (K, M, C))
+    S = sp.csr_matrix(S)
+    f = S[ref].toarray().ravel().astype(complex)
+    w = 2.0 * np.pi * np.asarray(freq_hz, dtype=float)
+    out = np.empty((S.shape[0], w.size), dtype=complex)
+    for i, wi in enumerate(w):
+        x = spla.splu((K - wi ** 2 * M + 1j * wi * C).tocsc()).solve(f)
+        out[:, i] = -wi ** 2 * (S @ x)
+    return out
+
+
 def modes_up_to(model, data, top_hz: float, start: int = 24) -> tuple:
     """The lowest modes of ``model`` at the pose set in ``data``, as many as reach ``top_hz`` (or all of them).
 
@@ -80,6 +139,8 @@ def predict_frf(model, pose, sensors, reference, freq_hz, n_modes: int | None = 
         Frequency lines (Hz), positive.
     n_modes : int, optional
         Modes to superpose; default: every mode up to :data:`MODES_ABOVE` times ``max(freq_hz)``.
+        With joint dampers the FRF is a direct solve (:func:`direct_accelerance`), and ``n_modes`` (the
+        same default) only picks the complex modes reported in ``mode_freq_hz``, ``mode_damping``.
 
     Raises
     ------
@@ -90,7 +151,7 @@ def predict_frf(model, pose, sensors, reference, freq_hz, n_modes: int | None = 
     from .modal import compute_modes
     from .model import set_pose
 
-    if model.damping is None:
+    if not model.has_damping:
         raise SrrrPinError("the model has no damping: an FRF needs it; add \"damping\": {\"rayleigh\": {\"alpha\": a, "
                            "\"beta\": b}} or {\"modal\": [zeta1, ...]} to the model file (calibrate writes one from "
                            "identified damping ratios)")
@@ -104,6 +165,20 @@ def predict_frf(model, pose, sensors, reference, freq_hz, n_modes: int | None = 
         raise SrrrPinError("the frequency lines must be finite and positive")
     data = model.createData()
     set_pose(model, data, pose)
+    channels = tuple((n, d) for n in names for d in DOFS)
+    ref_row = 3 * names.index(reference[0]) + DOFS.index(reference[1])
+    if model.dampers:
+        from .damping import damping_matrix
+        from .modal import compute_complex_modes
+
+        cm = compute_complex_modes(model, data)
+        keep = cm.freq_hz <= max(MODES_ABOVE * freq_hz.max(), cm.freq_hz[0])
+        if n_modes is not None:
+            keep = np.arange(len(cm.freq_hz)) < int(n_modes)
+        S = sensor_matrix(model, data, list(sensors))
+        H = direct_accelerance(data.K, data.M, damping_matrix(model, data.K, data.M), S, ref_row, freq_hz)
+        return PredictedFrf(pose.name, freq_hz, H, channels, tuple(reference), cm.freq_hz[keep],
+                            cm.damping_ratio[keep])
     if n_modes is None:
         f, phi = modes_up_to(model, data, MODES_ABOVE * freq_hz.max())
         keep = f <= max(MODES_ABOVE * freq_hz.max(), f[0])
@@ -112,8 +187,7 @@ def predict_frf(model, pose, sensors, reference, freq_hz, n_modes: int | None = 
         f, phi = compute_modes(model, data, min(int(n_modes), model.n_dof))
     shapes = sensor_matrix(model, data, list(sensors)) @ phi  # (3 n_sensors, m), sensor-major x, y, z
     zeta = model.damping_ratios(f)
-    channels = tuple((n, d) for n in names for d in DOFS)
-    ref = shapes[3 * names.index(reference[0]) + DOFS.index(reference[1])]
+    ref = shapes[ref_row]
     H = accelerance(freq_hz, f, zeta, shapes, ref)
     return PredictedFrf(pose.name, freq_hz, H, channels, tuple(reference), np.asarray(f), np.asarray(zeta))
 

@@ -8,6 +8,8 @@ N; the dense path computes the lowest N exactly.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
@@ -229,14 +231,116 @@ def compute_modes(model, data, n_modes: int = 6, method="auto"):
     w, v = solve_eigen(data.K, data.M, n_modes, method)
     data.freq_hz = frequencies_hz(w)
     data.modes = fix_signs(v)
-    data.mechanisms = find_mechanisms(data.K, data.M, w, data.modes, model.layout.labels,
+    _check_mechanisms(model, data, w, data.modes, stacklevel=2)
+    return data.freq_hz, data.modes
+
+
+@dataclass(frozen=True)
+class ComplexModes:
+    """Complex modes of ``M x'' + C x' + K x = 0`` (:func:`state_space_modes`), ascending in ``|lambda|``.
+
+    Attributes
+    ----------
+    freq_hz : ndarray, shape (m,)
+        Undamped-equivalent natural frequencies ``|lambda| / (2 pi)`` (Hz).
+    damping_ratio : ndarray, shape (m,)
+        Viscous ratios ``-Re(lambda) / |lambda|``.
+    eigenvalues : ndarray of complex, shape (m,)
+        The roots ``lambda`` (1/s) with positive imaginary part; the conjugates are roots too.
+    shapes : ndarray of complex, shape (n, m)
+        Mode shapes ``psi`` in the physical coordinates, normalised ``psi^T (2 lambda M + C) psi = 1``
+        (transpose, not conjugate transpose), so that the receptance is ``sum_r psi_r psi_r^T /
+        (i omega - lambda_r) + conj`` over all modes (:func:`~srrr_pin.core.frf.complex_accelerance`).
+    real_roots : ndarray, shape (r,)
+        The real (overdamped, non-oscillating) roots (1/s), ascending in magnitude; listed, not modes.
+    """
+
+    freq_hz: np.ndarray
+    damping_ratio: np.ndarray
+    eigenvalues: np.ndarray
+    shapes: np.ndarray
+    real_roots: np.ndarray
+
+
+def state_space_modes(K, M, C, n_modes: int | None = None) -> ComplexModes:
+    """Complex modes of a viscously damped system, exactly, by the first-order (state-space) eigenproblem.
+
+    Projected on all n undamped modes ``Phi`` (``Phi^T M Phi = I``, ``Phi^T K Phi = Omega^2``,
+    ``C~ = Phi^T C Phi``), ``M x'' + C x' + K x = 0`` becomes ``z' = A z`` with
+    ``A = [[0, I], [-Omega^2, -C~]]`` (2n, 2n), whose eigenvalues are the roots of
+    ``det(lambda^2 M + lambda C + K) = 0``.  The roots with positive imaginary part are the modes
+    (``f = |lambda| / 2 pi``, ``zeta = -Re(lambda) / |lambda|``); real roots are overdamped motions.
+
+    Parameters
+    ----------
+    K, M, C : sparse or dense, shape (n, n)
+        Symmetric stiffness, mass (positive definite) and damping.
+    n_modes : int, optional
+        How many of the lowest modes (default: all of them).
+
+    Returns
+    -------
+    ComplexModes
+
+    Raises
+    ------
+    ValueError
+        More modes asked for than the system has oscillating modes.
+    """
+    dense = [A.toarray() if sp.issparse(A) else np.asarray(A, dtype=float) for A in (K, M, C)]
+    w2, phi = solve_eigen(dense[0], dense[1], None, "dense")
+    n = len(w2)
+    Ct = phi.T @ dense[2] @ phi
+    Ct = 0.5 * (Ct + Ct.T)
+    A = np.block([[np.zeros((n, n)), np.eye(n)], [-np.diag(w2), -Ct]])
+    lam, z = sla.eig(A)
+    osc = np.flatnonzero(lam.imag > 0)
+    osc = osc[np.argsort(np.abs(lam[osc]), kind="stable")]
+    real = lam[lam.imag == 0].real
+    real = real[np.argsort(np.abs(real), kind="stable")]
+    m = len(osc) if n_modes is None else int(n_modes)
+    if m > len(osc):
+        raise ValueError(f"{n_modes} modes asked for, and the system has {len(osc)} oscillating modes "
+                         f"({len(real)} real, overdamped roots)")
+    lam, q = lam[osc[:m]], z[:n, osc[:m]]
+    # a_r = q^T (2 lambda I + C~) q: the state-space normalisation that makes the residues q q^T / a
+    a = np.einsum("ir,ir->r", q, 2 * lam * q + Ct @ q)
+    q = q / np.sqrt(a)
+    return ComplexModes(np.abs(lam) / (2 * np.pi), -lam.real / np.abs(lam), lam, phi @ q, real)
+
+
+def compute_complex_modes(model, data, n_modes: int | None = None) -> ComplexModes:
+    """The complex modes of ``model`` (its damping matrix, :func:`~srrr_pin.core.damping.damping_matrix`) at the
+    pose set in ``data`` (:func:`state_space_modes`, dense: at most :data:`DENSE_LIMIT` coordinates).
+
+    Assembles K and M first if ``data`` does not hold them.  Mechanisms are found and warned about as in
+    :func:`compute_modes`.
+    """
+    from ..errors import SrrrPinError
+    from .damping import damping_matrix
+
+    if model.n_dof > DENSE_LIMIT:
+        raise SrrrPinError(f"complex modes are solved dense, for up to {DENSE_LIMIT} coordinates, and the model has "
+                           f"{model.n_dof}; use fewer elements per rod")
+    if data.K is None or data.M is None:
+        from .assembly import assemble
+
+        assemble(model, data)
+    K, M = (A.toarray() if sp.issparse(A) else np.asarray(A) for A in (data.K, data.M))
+    w, v = solve_eigen(K, M, None, "dense")
+    _check_mechanisms(model, data, w, fix_signs(v), stacklevel=3)
+    return state_space_modes(K, M, damping_matrix(model, K, M, dense=True), n_modes)
+
+
+def _check_mechanisms(model, data, w, modes, stacklevel: int = 2):
+    data.mechanisms = find_mechanisms(data.K, data.M, w, modes, model.layout.labels,
                                       released_coordinates(model.layout))
     if data.mechanisms:
         import warnings
 
         where = f"pose {data.pose.name}" if data.pose is not None else ""
-        warnings.warn(MechanismWarning(mechanism_message(data.mechanisms, where), data.mechanisms), stacklevel=2)
-    return data.freq_hz, data.modes
+        warnings.warn(MechanismWarning(mechanism_message(data.mechanisms, where), data.mechanisms),
+                      stacklevel=stacklevel + 1)
 
 
 def natural_frequencies(model, pose, n_modes: int = 6) -> np.ndarray:
@@ -251,10 +355,14 @@ def natural_frequencies(model, pose, n_modes: int = 6) -> np.ndarray:
 def predict(model, poses, n_modes: int, progress: bool = False) -> list:
     """Frequencies of ``model`` at each pose, one solution per pose.
 
+    With joint dampers (``model.dampers``) the modes are the complex ones (:func:`compute_complex_modes`),
+    and each row has their ``damping_ratio`` too.
+
     Returns
     -------
     list of dict
-        ``{"pose": name, "dof": coordinates, "freq_hz": [f1, ..., fN]}`` per pose.
+        ``{"pose": name, "dof": coordinates, "freq_hz": [f1, ..., fN]}`` per pose (and ``damping_ratio``
+        with joint dampers, and ``overdamped_roots`` (1/s) when some motions do not oscillate).
     """
     from .model import set_pose
 
@@ -269,6 +377,14 @@ def predict(model, poses, n_modes: int, progress: bool = False) -> list:
         iterator = tqdm(poses, desc="poses", unit="pose", file=sys.stderr)
     for pose in iterator:
         set_pose(model, data, pose)
+        if getattr(model, "dampers", ()):
+            cm = compute_complex_modes(model, data, n_modes)
+            row = {"pose": pose.name, "dof": model.n_dof, "freq_hz": [float(x) for x in cm.freq_hz],
+                   "damping_ratio": [float(z) for z in cm.damping_ratio]}
+            if cm.real_roots.size:  # overdamped motions: not modes, but said
+                row["overdamped_roots"] = [float(r) for r in cm.real_roots]
+            out.append(row)
+            continue
         f, _ = compute_modes(model, data, n_modes)
         out.append({"pose": pose.name, "dof": model.n_dof, "freq_hz": [float(x) for x in f]})
     return out

@@ -129,6 +129,9 @@ class Model:
         The hybrid robot's arm on the platform (:mod:`srrr_pin.arm`); None for the 4SRRR alone.
     damping : Rayleigh or ModalDamping or None
         Proportional damping (:mod:`srrr_pin.core.damping`): a ratio per mode, the modes stay real.
+    dampers : tuple of JointDamper
+        Viscous dampers at compliant joints (:mod:`srrr_pin.core.damping`): with them the damping is
+        non-proportional and the modes complex (:func:`~srrr_pin.core.modal.compute_complex_modes`).
     """
 
     parameters: Parameters
@@ -141,9 +144,26 @@ class Model:
     reduction: str | None = None
     arm: object = None
     damping: object = None
+    dampers: tuple = ()
+
+    @property
+    def has_damping(self) -> bool:
+        """Whether the model has any damping (a proportional law or joint dampers)."""
+        return self.damping is not None or bool(self.dampers)
 
     def damping_ratios(self, freq_hz):
-        """Viscous damping ratio of each mode of frequencies ``freq_hz`` (ascending), or None without damping."""
+        """Viscous damping ratio of each real mode of frequencies ``freq_hz`` (ascending), or None without a
+        proportional law.
+
+        Raises
+        ------
+        ValueError
+            A model with joint dampers: its modes are complex, their ratios come with them
+            (:func:`~srrr_pin.core.modal.compute_complex_modes`).
+        """
+        if self.dampers:
+            raise ValueError("a model with joint dampers has complex modes: take their damping ratios from "
+                             "srrr_pin.core.modal.compute_complex_modes")
         return None if self.damping is None else self.damping.ratios(freq_hz)
 
     @cached_property
@@ -169,8 +189,9 @@ class Model:
         }
         if self.arm is not None:
             out["arm"] = self.arm.spec.to_dict()
-        if self.damping is not None:
-            out["damping"] = self.damping.to_dict()
+        if self.has_damping:
+            out["damping"] = {**(self.damping.to_dict() if self.damping is not None else {}),
+                              **({"joint_dampers": [d.to_dict() for d in self.dampers]} if self.dampers else {})}
         return out
 
 
@@ -269,7 +290,7 @@ def _rod_model(p: Parameters, limb: int, rod: str, t: int, mass: str, rod_effect
 
 
 def build_model(parameters: Parameters | None = None, effects=(), elements_per_rod: int = 10,
-                mass: str = "consistent", arm=None, damping=None) -> Model:
+                mass: str = "consistent", arm=None, damping=None, dampers=()) -> Model:
     """Build a :class:`Model`.
 
     Parameters
@@ -287,11 +308,14 @@ def build_model(parameters: Parameters | None = None, effects=(), elements_per_r
         coordinates (its joint deflections).
     damping : Rayleigh or ModalDamping, optional
         Proportional damping (:mod:`srrr_pin.core.damping`).
+    dampers : sequence of JointDamper
+        Viscous dampers at joints that have a ``joint_compliance`` effect (:mod:`srrr_pin.core.damping`).
 
     Raises
     ------
     ModelFileError
-        A bad effect, element count or mass matrix; a bad arm (:func:`srrr_pin.arm.load_arm`).
+        A bad effect, element count or mass matrix; a bad arm (:func:`srrr_pin.arm.load_arm`); a damper at
+        a joint without compliance, or with modal damping ratios.
     MemoryLimitError
         A model that would need more memory than is available to build, assemble and
         solve (:func:`~srrr_pin.core.memory.check_model_memory`), found before it is built.
@@ -324,12 +348,20 @@ def build_model(parameters: Parameters | None = None, effects=(), elements_per_r
     layout = build_layout(nodes, compliant_joints(effects), compliant_feet(effects),
                           plate=None if plate is None else plate_mesh(plate.elements, p.platform_half_width),
                           arm=arm is not None)
+    dampers = tuple(dampers)
+    if dampers:
+        from .damping import ModalDamping, check_dampers
+
+        if isinstance(damping, ModalDamping):
+            raise ModelFileError("damping: 'modal' ratios are ratios of the real modes and cannot be combined with "
+                                 "joint dampers (whose modes are complex); give a Rayleigh law beside them")
+        check_dampers(dampers, layout)
     check_model_memory(layout.n, [len(s) for s in nodes.values()], int(t))  # before any rod matrix
     rods = {(limb, rod): _rod_model(p, limb, rod, int(t), mass, rod_effects[(limb, rod)], material,
                                     point_mass_nodes(effects, limb, rod))
             for limb, rod in ROD_ORDER}
     return Model(p, effects, int(elements_per_rod), mass, build_pinocchio_model(p), rods, layout, arm=arm,
-                 damping=damping)
+                 damping=damping, dampers=dampers)
 
 
 def set_pose(model: Model, data: Data, pose: Pose):

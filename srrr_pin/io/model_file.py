@@ -38,15 +38,15 @@ def model_from_dict(obj: dict, source: str = "model", elements_per_rod: int | No
             arm = arm_from_dict(obj["arm"])
         except ModelFileError as exc:
             raise ModelFileError(f"{source}: {exc}") from None
-    damping = None
+    damping, dampers = None, ()
     if "damping" in obj:
-        from ..core.damping import damping_from_dict
+        from ..core.damping import parse_damping
 
-        damping = damping_from_dict(obj["damping"], f"{source}: damping")
+        damping, dampers = parse_damping(obj["damping"], f"{source}: damping")
     t = elements_per_rod if elements_per_rod is not None else obj.get("elements_per_rod", 10)
     m = mass if mass is not None else obj.get("mass", "consistent")
     try:
-        return build_model(params, effects, t, m, arm=arm, damping=damping)
+        return build_model(params, effects, t, m, arm=arm, damping=damping, dampers=dampers)
     except ModelFileError as exc:
         raise ModelFileError(f"{source}: {exc}") from None
     except MemoryLimitError as exc:

@@ -36,6 +36,13 @@ def model_from_args(args):
                        mass=args.mass or "consistent")
 
 
+def note_undamped(model, what: str) -> None:
+    """Say on stderr that ``what`` uses the undamped real modes of a model with joint dampers."""
+    if getattr(model, "dampers", ()):
+        print(f"srrr-pin: note: {what} uses the undamped real modes; the model's joint dampers (complex modes) enter "
+              "modes' frequencies and damping ratios and frf only", file=sys.stderr)
+
+
 def poses_from_args(args, model) -> list:
     from .core.kinematics import named_pose
     from .io.poses import read_poses
@@ -126,6 +133,7 @@ def cmd_modes(args) -> int:
             r["damping_ratio"] = [float(z) for z in model.damping_ratios(r["freq_hz"])]
     tool_text = []
     if args.tool:
+        note_undamped(model, "--tool (compliance and participation)")
         tool_text = _tool_results(model, poses, args.modes, results)
     if args.out is not None and not _is_uff(args.out):
         write_frequency_csv(args.out, results)
@@ -203,6 +211,7 @@ def cmd_animate(args) -> int:
     except SrrrPinError as exc:
         raise SrrrPinError(f"--scale: {exc}") from None
     model = model_from_args(args)
+    note_undamped(model, "animate")
     try:
         modes = viz.check_mode_numbers(args.mode, model.n_dof)
     except SrrrPinError as exc:
@@ -226,6 +235,7 @@ def cmd_mac(args) -> int:
     if args.out is not None and not args.out.parent.is_dir():
         raise SrrrPinError(f"--out {args.out}: directory {args.out.parent} does not exist")
     model = model_from_args(args)
+    note_undamped(model, "mac")
     if model.mass != "consistent":
         raise SrrrPinError("--mass: the OpenSees reference uses the consistent mass; leave --mass out")
     if not 1 <= args.modes <= model.n_dof:
@@ -456,6 +466,7 @@ def cmd_validate(args) -> int:
     from .io.poses import read_poses
 
     model = load_model(args.model) if args.model else build_model()
+    note_undamped(model, "validate (frequency errors)")
     poses = read_poses(args.poses, model.parameters)
     if args.out is None and (args.frf is not None or args.sensors is not None or args.ref is not None):
         raise SrrrPinError("validate: --frf, --sensors and --ref draw FRFs into --out DIR; give --out")
@@ -488,6 +499,7 @@ def cmd_map(args) -> int:
 
     check_output_folder(args.out, OUTPUTS)
     model = model_from_args(args)
+    note_undamped(model, "map")
     xs = parse_range(args.xy_range, "--xy-range")
     if args.z is not None and not math.isfinite(args.z):
         raise SrrrPinError(f"--z must be finite, got {args.z!r}")
@@ -517,6 +529,7 @@ def cmd_reductions(args) -> int:
     from .studies.paper import format_table3, table3
 
     model = model_from_args(args)
+    note_undamped(model, "reductions")
     print("Table 3 of Wang et al. (2025): reductions over the same assembly, side by side with the paper.")
     print(f"t = {model.elements_per_rod}, {model.n_dof} coordinates; times are ms per pose on this machine "
           "(the solution from assembled K, M; the fast path from the pose).")

@@ -235,3 +235,15 @@ def test_cli_modes_and_frf_with_dampers(tmp_path, capsys, robot):
                  "--band", "40", "60", "--lines", "21"]) == 0
     assert f"{cm.freq_hz[1]:.3f}/{100 * cm.damping_ratio[1]:.3f}" in capsys.readouterr().out
     assert len(list(csv.DictReader(frf.open()))) == 33 * 21
+
+
+def test_commands_that_use_real_modes_say_so_and_the_others_refuse(tmp_path, capsys):
+    path = _write(tmp_path, {"rayleigh": {"alpha": 2.0, "beta": 1e-6}, "joint_dampers": [{"joint": "B", "c": C_B}]})
+    lab = Path(__file__).resolve().parents[2] / "srrr_pin" / "data" / "example_lab" / "train"
+    args = ["validate", "--model", str(path), "--poses", str(lab / "poses.csv"), "--modes", str(lab / "modes.csv")]
+    assert main(args) == 0
+    assert "validate (frequency errors) uses the undamped real modes" in capsys.readouterr().err
+    assert main(args + ["--out", str(tmp_path / "v"), "--sensors", str(lab / "sensors.csv"), "--ref", "p1:z"]) == 2
+    assert "nominal robot has no joint compliance for the model's joint dampers" in capsys.readouterr().err
+    assert main(["calibrate", str(lab), "--model", str(path), "--out", str(tmp_path / "c")]) == 2
+    assert "a base model with joint dampers is not supported by calibrate" in capsys.readouterr().err

@@ -91,9 +91,19 @@ def _number(value, what: str, source: str) -> float:
 
 
 def damping_from_dict(obj, source: str = "damping"):
-    """The proportional law of a model file's ``damping`` object: :class:`Rayleigh`, :class:`ModalDamping`, or
-    None (joint dampers only); see :func:`parse_damping` for the joint dampers."""
-    return parse_damping(obj, source)[0]
+    """The proportional law of a model file's ``damping`` object: :class:`Rayleigh` or :class:`ModalDamping`.
+
+    Raises
+    ------
+    ModelFileError
+        As :func:`parse_damping`; and an object with ``joint_dampers``, which this law alone would drop
+        (read it with :func:`parse_damping`).
+    """
+    law, dampers = parse_damping(obj, source)
+    if dampers:
+        raise ModelFileError(f"{source}: has joint_dampers, which a proportional law alone cannot hold; read it "
+                             "with parse_damping (law, dampers)")
+    return law
 
 
 def parse_damping(obj, source: str = "damping") -> tuple:

@@ -262,7 +262,7 @@ class ComplexModes:
     real_roots: np.ndarray
 
 
-def state_space_modes(K, M, C, n_modes: int | None = None) -> ComplexModes:
+def state_space_modes(K, M, C, n_modes: int | None = None, undamped=None) -> ComplexModes:
     """Complex modes of a viscously damped system, exactly, by the first-order (state-space) eigenproblem.
 
     Projected on all n undamped modes ``Phi`` (``Phi^T M Phi = I``, ``Phi^T K Phi = Omega^2``,
@@ -277,6 +277,8 @@ def state_space_modes(K, M, C, n_modes: int | None = None) -> ComplexModes:
         Symmetric stiffness, mass (positive definite) and damping.
     n_modes : int, optional
         How many of the lowest modes (default: all of them).
+    undamped : (ndarray (n,), ndarray (n, n)), optional
+        All of ``solve_eigen(K, M)``'s pairs, omega^2 and mass-normalised ``Phi``, when already computed.
 
     Returns
     -------
@@ -288,7 +290,7 @@ def state_space_modes(K, M, C, n_modes: int | None = None) -> ComplexModes:
         More modes asked for than the system has oscillating modes.
     """
     dense = [A.toarray() if sp.issparse(A) else np.asarray(A, dtype=float) for A in (K, M, C)]
-    w2, phi = solve_eigen(dense[0], dense[1], None, "dense")
+    w2, phi = solve_eigen(dense[0], dense[1], None, "dense") if undamped is None else undamped
     n = len(w2)
     Ct = phi.T @ dense[2] @ phi
     Ct = 0.5 * (Ct + Ct.T)
@@ -299,6 +301,8 @@ def state_space_modes(K, M, C, n_modes: int | None = None) -> ComplexModes:
     real = lam[lam.imag == 0].real
     real = real[np.argsort(np.abs(real), kind="stable")]
     m = len(osc) if n_modes is None else int(n_modes)
+    if m < 1 and n_modes is not None:
+        raise ValueError(f"n_modes must be >= 1, got {n_modes}")
     if m > len(osc):
         raise ValueError(f"{n_modes} modes asked for, and the system has {len(osc)} oscillating modes "
                          f"({len(real)} real, overdamped roots)")
@@ -328,8 +332,8 @@ def compute_complex_modes(model, data, n_modes: int | None = None) -> ComplexMod
         assemble(model, data)
     K, M = (A.toarray() if sp.issparse(A) else np.asarray(A) for A in (data.K, data.M))
     w, v = solve_eigen(K, M, None, "dense")
-    _check_mechanisms(model, data, w, fix_signs(v), stacklevel=3)
-    return state_space_modes(K, M, damping_matrix(model, K, M, dense=True), n_modes)
+    _check_mechanisms(model, data, w, fix_signs(v), stacklevel=2)
+    return state_space_modes(K, M, damping_matrix(model, K, M, dense=True), n_modes, undamped=(w, v))
 
 
 def _check_mechanisms(model, data, w, modes, stacklevel: int = 2):

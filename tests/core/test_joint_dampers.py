@@ -14,7 +14,7 @@ import pytest
 
 from srrr_pin.cli import main
 from srrr_pin.core.assembly import assemble
-from srrr_pin.core.damping import JointDamper, Rayleigh, damping_matrix, parse_damping
+from srrr_pin.core.damping import JointDamper, Rayleigh, damping_from_dict, damping_matrix, parse_damping
 from srrr_pin.core.effects import JointCompliance
 from srrr_pin.core.frf import accelerance, complex_accelerance, direct_accelerance, predict_frf
 from srrr_pin.core.interpolation import sensor_matrix
@@ -212,6 +212,8 @@ def test_model_file_round_trip_keeps_the_dampers(tmp_path):
     assert again.to_dict() == model.to_dict()
     only = {"joint_dampers": [{"joint": "B", "limb": 2, "c": 7.5}]}
     assert parse_damping(only) == (None, (JointDamper("B", 7.5, 2),))
+    with pytest.raises(ModelFileError, match="has joint_dampers"):  # the law alone would drop them
+        damping_from_dict(only)
     assert model_from_dict({"elements_per_rod": 1, "effects": [{"family": "joint_compliance", "joint": "B", "k": K_B}],
                             "damping": only}).to_dict()["damping"] == only
 

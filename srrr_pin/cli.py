@@ -627,7 +627,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("frf", help="predicted accelerance FRFs of a damped model at a pose (CSV or UFF 58)",
                        description="Modal superposition of the model's modes with its damping (the model file's "
-                                   "'damping'): the accelerance (m/s^2/N) at every direction of every sensor for a "
+                                   "'damping'; with joint dampers, a direct solve of (K - w^2 M + i w C)^-1 at every "
+                                   "line): "
+                                   "the accelerance (m/s^2/N) at every direction of every sensor for a "
                                    "hammer at --ref; writes --out (.csv or .uff: binary UFF 58) and a Bode plot "
                                    "beside it (.png).")
     p.add_argument("--model", type=Path, required=True, metavar="FILE.json", help="model file with 'damping'")

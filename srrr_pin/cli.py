@@ -36,6 +36,13 @@ def model_from_args(args):
                        mass=args.mass or "consistent")
 
 
+def note_undamped(model, what: str) -> None:
+    """Say on stderr that ``what`` uses the undamped real modes of a model with joint dampers."""
+    if getattr(model, "dampers", ()):
+        print(f"srrr-pin: note: {what} uses the undamped real modes; the model's joint dampers (complex modes) enter "
+              "modes' frequencies and damping ratios and frf only", file=sys.stderr)
+
+
 def poses_from_args(args, model) -> list:
     from .core.kinematics import named_pose
     from .io.poses import read_poses
@@ -111,6 +118,11 @@ def cmd_modes(args) -> int:
         if not args.out.absolute().parent.is_dir():
             raise SrrrPinError(f"--out {args.out}: folder {args.out.absolute().parent} does not exist")
     model = model_from_args(args)
+    if model.dampers and _is_uff(args.out):
+        raise SrrrPinError(f"--out {args.out}: the model has joint dampers, so its modes are complex, and UFF 55 out "
+                           "of complex modes is not written (the UFF reader and calibration take real shapes); write "
+                           "--out FILE.csv (frequencies and damping ratios), or the real modes of the model without "
+                           "joint_dampers")
     if args.modes < 1 or args.modes > model.n_dof:
         raise SrrrPinError(f"--modes must lie in 1..{model.n_dof}, got {args.modes}")
     if args.tool and model.arm is None:
@@ -121,11 +133,12 @@ def cmd_modes(args) -> int:
         print(f"wrote {args.out} (geometry and {args.modes} modes at the sensors of {args.sensors})", file=sys.stderr)
     else:
         results = predict(model, poses, args.modes, progress=not args.json)
-    if model.damping is not None:
+    if model.damping is not None and not model.dampers:  # with joint dampers the complex modes carry them
         for r in results:
             r["damping_ratio"] = [float(z) for z in model.damping_ratios(r["freq_hz"])]
     tool_text = []
     if args.tool:
+        note_undamped(model, "--tool (compliance and participation)")
         tool_text = _tool_results(model, poses, args.modes, results)
     if args.out is not None and not _is_uff(args.out):
         write_frequency_csv(args.out, results)
@@ -137,12 +150,19 @@ def cmd_modes(args) -> int:
         print(head)
         for r in results:
             print(f"{r['pose']:>12s} {r['dof']:5d}" + "".join(f"{f:11.3f}" for f in r["freq_hz"]))
-        if model.damping is not None:
+        if model.has_damping:
             print()
             zeta_head = "".join(f"{'zeta' + str(k + 1) + ' (%)':>11s}" for k in range(args.modes))
             print(f"{'pose':>12s} {'':>5s}" + zeta_head)
             for r in results:
                 print(f"{r['pose']:>12s} {'':>5s}" + "".join(f"{100 * z:11.4f}" for z in r["damping_ratio"]))
+            if model.dampers:
+                print("(joint dampers: complex modes of the state-space eigenproblem; f = |lambda| / 2 pi, "
+                      "zeta = -Re(lambda) / |lambda|)")
+            for r in results:
+                if r.get("overdamped_roots"):
+                    print(f"{r['pose']}: {len(r['overdamped_roots'])} real roots (overdamped, not modes), 1/s: "
+                          + ", ".join(f"{x:.4g}" for x in r["overdamped_roots"][:6]))
         for text in tool_text:
             print()
             print(text)
@@ -196,6 +216,7 @@ def cmd_animate(args) -> int:
     except SrrrPinError as exc:
         raise SrrrPinError(f"--scale: {exc}") from None
     model = model_from_args(args)
+    note_undamped(model, "animate")
     try:
         modes = viz.check_mode_numbers(args.mode, model.n_dof)
     except SrrrPinError as exc:
@@ -219,6 +240,7 @@ def cmd_mac(args) -> int:
     if args.out is not None and not args.out.parent.is_dir():
         raise SrrrPinError(f"--out {args.out}: directory {args.out.parent} does not exist")
     model = model_from_args(args)
+    note_undamped(model, "mac")
     if model.mass != "consistent":
         raise SrrrPinError("--mass: the OpenSees reference uses the consistent mass; leave --mass out")
     if not 1 <= args.modes <= model.n_dof:
@@ -282,6 +304,9 @@ def cmd_calibrate(args) -> int:
 
         base = load_model(args.model)
         params = base.parameters
+        if base.dampers:
+            raise SrrrPinError(f"--model {args.model}: a base model with joint dampers is not supported by calibrate "
+                               "(it fits undamped frequencies and a Rayleigh law); remove 'joint_dampers'")
 
     def run(measured):
         if len(measured.poses) < 2:
@@ -386,7 +411,7 @@ def cmd_frf(args) -> int:
     if args.lines < 2:
         raise SrrrPinError(f"--lines must be >= 2, got {args.lines}")
     model = model_from_args(args)
-    if model.damping is None:
+    if not model.has_damping:
         raise SrrrPinError(f"--model {args.model}: the model has no damping, and an FRF needs it; add \"damping\": "
                            "{\"rayleigh\": {\"alpha\": a, \"beta\": b}} or {\"modal\": [zeta1, ...]} (calibrate "
                            "on data with damping ratios writes one)")
@@ -429,7 +454,8 @@ def cmd_frf(args) -> int:
     plot_bode(pred, picture)
     inside = [f for f in pred.mode_freq_hz if lo <= f <= hi]
     print(f"wrote {args.out} ({len(pred.channels)} channels x {args.lines} lines, {lo:g}-{hi:g} Hz, hammer at "
-          f"{ref[0]} {ref[1]}, {len(pred.mode_freq_hz)} modes superposed) and {picture}", file=sys.stderr)
+          f"{ref[0]} {ref[1]}, " + ("direct solve with the joint dampers" if model.dampers else
+          f"{len(pred.mode_freq_hz)} modes superposed") + f") and {picture}", file=sys.stderr)
     print("modes in the band (Hz / damping ratio %): " + ", ".join(
         f"{f:.3f}/{100 * z:.3f}" for f, z in zip(pred.mode_freq_hz, pred.mode_damping) if lo <= f <= hi)
         if inside else "no mode in the band")
@@ -445,6 +471,7 @@ def cmd_validate(args) -> int:
     from .io.poses import read_poses
 
     model = load_model(args.model) if args.model else build_model()
+    note_undamped(model, "validate (frequency errors)")
     poses = read_poses(args.poses, model.parameters)
     if args.out is None and (args.frf is not None or args.sensors is not None or args.ref is not None):
         raise SrrrPinError("validate: --frf, --sensors and --ref draw FRFs into --out DIR; give --out")
@@ -477,6 +504,7 @@ def cmd_map(args) -> int:
 
     check_output_folder(args.out, OUTPUTS)
     model = model_from_args(args)
+    note_undamped(model, "map")
     xs = parse_range(args.xy_range, "--xy-range")
     if args.z is not None and not math.isfinite(args.z):
         raise SrrrPinError(f"--z must be finite, got {args.z!r}")
@@ -506,6 +534,7 @@ def cmd_reductions(args) -> int:
     from .studies.paper import format_table3, table3
 
     model = model_from_args(args)
+    note_undamped(model, "reductions")
     print("Table 3 of Wang et al. (2025): reductions over the same assembly, side by side with the paper.")
     print(f"t = {model.elements_per_rod}, {model.n_dof} coordinates; times are ms per pose on this machine "
           "(the solution from assembled K, M; the fast path from the pose).")
@@ -604,7 +633,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("frf", help="predicted accelerance FRFs of a damped model at a pose (CSV or UFF 58)",
                        description="Modal superposition of the model's modes with its damping (the model file's "
-                                   "'damping'): the accelerance (m/s^2/N) at every direction of every sensor for a "
+                                   "'damping'; with joint dampers, a direct solve of (K - w^2 M + i w C)^-1 at every "
+                                   "line): "
+                                   "the accelerance (m/s^2/N) at every direction of every sensor for a "
                                    "hammer at --ref; writes --out (.csv or .uff: binary UFF 58) and a Bode plot "
                                    "beside it (.png).")
     p.add_argument("--model", type=Path, required=True, metavar="FILE.json", help="model file with 'damping'")

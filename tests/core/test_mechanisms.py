@@ -25,9 +25,10 @@ def _solve(effects, t=4, pose="paper1"):
 
 def test_a_limb_that_swings_about_its_released_joint_b_is_named(tmp_path, capsys):
     # joint B of limb 2 released (k = 0) and its foot free to translate: rods BC and CD swing about B
-    with pytest.warns(MechanismWarning, match=r"pose paper1: the model has a mechanism .* mode 1 \(0 Hz\) moves "
+    with pytest.warns(MechanismWarning, match=r"pose paper1: the model has a mechanism .* mode 1 \([^)]* Hz\) moves "
                                               r"limb2\.CD\..* through the released coordinates limb2\.B\.phi"):
         f, data = _solve([FREE_B2, FREE_FOOT2])
+    # its frequency is round-off (0 or a few 1e-4 Hz, by the BLAS): asserted small, not printed as 0
     (mech,) = data.mechanisms
     assert mech["mode"] == 1 and f[0] < 1e-3 and f[1] > 30.0
     assert mech["released"][0] == "limb2.B.phi" and all(label.startswith("limb2.") for label in mech["released"])

@@ -95,7 +95,8 @@ class PlateLayout:
     def elastic(self, rotation, uvw, rows_wanted: int = 6) -> tuple:
         """Elastic part of the map of the platform point ``uvw`` (platform axes, m).
 
-        In a joint's bolted square the point moves rigidly with the corner node;
+        In the arm's bolted square (the hybrid robot) the point moves rigidly with its
+        master node, in a joint's bolted square with the corner node;
         elsewhere with the bilinear interpolation of the retained nodes around it
         (clamped to the plate), and their rotation about its height w.
 
@@ -110,7 +111,10 @@ class PlateLayout:
         u, v, w = (float(x) for x in uvw)
         mesh = self.mesh
         joint = mesh.joint_square(u, v)
-        if joint >= 0:
+        if mesh.in_mount_square(u, v):  # bolted with the arm's base: rigid with its master node
+            master = mesh.mount_master
+            terms = [(master, np.array([u, v, w]) - np.append(mesh.uv[master], 0.0), 1.0)]
+        elif joint >= 0:
             corner = mesh.corners[joint]
             terms = [(corner, np.array([u, v, w]) - np.append(mesh.uv[corner], 0.0), 1.0)]
         else:

@@ -616,7 +616,7 @@ def effect_terms(effect, layout, geometry, parameters=None) -> list:
     """
     terms = []
     if isinstance(effect, PlatformCompliance):
-        K, M = condensed_plate(effect.D, effect.elements, parameters)
+        K, M = condensed_plate(effect.D, effect.elements, parameters, layout.plate.mesh.mount)
         gamma = plate_map(layout, geometry.rotation)
         return [("K", K, gamma), ("M", M, gamma)]
     if isinstance(effect, JointCompliance):

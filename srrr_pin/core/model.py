@@ -322,7 +322,8 @@ def build_model(parameters: Parameters | None = None, effects=(), elements_per_r
                              "joint springs; give an 'arm' object)")
     plate = platform_plate(effects)
     layout = build_layout(nodes, compliant_joints(effects), compliant_feet(effects),
-                          plate=None if plate is None else plate_mesh(plate.elements, p.platform_half_width),
+                          plate=None if plate is None else plate_mesh(
+                              plate.elements, p.platform_half_width, None if arm is None else arm.spec.mount[:2]),
                           arm=arm is not None)
     check_model_memory(layout.n, [len(s) for s in nodes.values()], int(t))  # before any rod matrix
     rods = {(limb, rod): _rod_model(p, limb, rod, int(t), mass, rod_effects[(limb, rod)], material,

@@ -36,6 +36,13 @@ plate nodes of that square move rigidly with the joint.  A joint held by one nod
 would be a point load on a Mindlin plate, whose compliance grows without bound as
 the mesh is refined; the bolted square makes the model converge with the mesh
 (``docs/platform.md`` has the numbers).
+
+The hybrid robot's arm (:mod:`srrr_pin.arm`) on the elastic platform: its base is bolted
+rigidly over the square of half side :data:`MOUNT_PATCH` (m) centred on its mount point
+(u, v), and the plate nodes inside that square move rigidly with it, as a joint's square
+moves with its corner.  The square's master is its retained node nearest to the mount
+point (the centre node o when the square holds it); its other nodes carry no coordinate.
+A square that overlaps a joint's is an error.
 """
 
 from __future__ import annotations
@@ -50,6 +57,10 @@ from .parameters import CORNER_SIGNS, Parameters
 
 #: Side of the square over which each A joint is bolted to the plate, as a fraction of the half width a.
 JOINT_PATCH = 0.25
+#: Half side (m) of the square over which the hybrid robot's arm base is bolted to an elastic platform
+#: (a 150 mm square: about the UR5's 149 mm base; at least the 8 x 8 mesh's element side, so it always
+#: holds a retained node).
+MOUNT_PATCH = 0.075
 #: Shear correction factor of a homogeneous plate.
 SHEAR_FACTOR = 5.0 / 6.0
 _GAUSS = np.array([-1.0, 1.0]) / np.sqrt(3.0)
@@ -166,7 +177,14 @@ class PlateMesh:
     retained : tuple of int
         The nodes that carry coordinates in the model (:func:`condensed_plate`): every
         other node along u and v (a grid of ``n/2 x n/2`` elements), the centre and the
-        corners among them, but no other node of a joint's bolted square.
+        corners among them, but no other node of a joint's bolted square or of the arm's.
+    mount : tuple of 2 float or None
+        (u, v) (m) of the hybrid robot's arm mount, the centre of its bolted square
+        (half side :data:`MOUNT_PATCH`); None without an arm.
+    mount_patch : tuple of int
+        The nodes of the arm's bolted square (empty without an arm).
+    mount_master : int
+        The node of that square the others move rigidly with (-1 without an arm).
     """
 
     n: int
@@ -177,6 +195,9 @@ class PlateMesh:
     corners: tuple
     joint_of: tuple
     retained: tuple
+    mount: tuple | None = None
+    mount_patch: tuple = ()
+    mount_master: int = -1
 
     @property
     def h(self) -> float:
@@ -204,10 +225,26 @@ class PlateMesh:
                 return k
         return -1
 
+    def in_mount_square(self, u: float, v: float) -> bool:
+        """Whether the point (u, v) (m) lies in the arm's bolted square (False without an arm)."""
+        if self.mount is None:
+            return False
+        reach = MOUNT_PATCH * (1 + 1e-9)
+        return max(abs(u - self.mount[0]), abs(v - self.mount[1])) <= reach
+
 
 @lru_cache(maxsize=16)
-def plate_mesh(n: int, half_width: float) -> PlateMesh:
-    """The :class:`PlateMesh` of ``n x n`` elements over [-a, a]^2 (``n`` a multiple of 8)."""
+def plate_mesh(n: int, half_width: float, mount: tuple | None = None) -> PlateMesh:
+    """The :class:`PlateMesh` of ``n x n`` elements over [-a, a]^2 (``n`` a multiple of 8).
+
+    ``mount``: (u, v) (m) of the hybrid robot's arm, whose base is bolted over the square
+    of half side :data:`MOUNT_PATCH` about it.
+
+    Raises
+    ------
+    ModelFileError
+        The arm's square overlaps a joint's.
+    """
     if n < 8 or n % 8:
         raise ValueError(f"the plate mesh needs a multiple of 8 elements per side (the joints' squares "
                          f"are a/4), got {n}")
@@ -223,7 +260,25 @@ def plate_mesh(n: int, half_width: float) -> PlateMesh:
                      for p in range(len(uv)))
     retained = tuple(k for k in (node(i, j) for j in range(0, n + 1, 2) for i in range(0, n + 1, 2))
                      if joint_of[k] < 0 or k in corners)
-    return PlateMesh(n, a, uv, elements, node(n // 2, n // 2), corners, joint_of, retained)
+    centre = node(n // 2, n // 2)
+    if mount is None:
+        return PlateMesh(n, a, uv, elements, centre, corners, joint_of, retained)
+    mount = (float(mount[0]), float(mount[1]))
+    for k, (su, sv) in enumerate(CORNER_SIGNS):  # open squares that intersect
+        if min(su * mount[0], sv * mount[1]) + MOUNT_PATCH > (1.0 - JOINT_PATCH) * a - 1e-9:  # touching too
+            from ..errors import ModelFileError
+
+            raise ModelFileError(f"arm.mount: (u, v) = ({mount[0]:g}, {mount[1]:g}) m puts the arm's bolted square "
+                                 f"(half side {MOUNT_PATCH:g} m) over the square of limb {k + 1}'s A joint (side "
+                                 f"{reach:.4g} m at its corner) on the elastic platform")
+    box = MOUNT_PATCH * (1 + 1e-9)
+    patch = tuple(p for p in range(len(uv)) if np.abs(uv[p] - mount).max() <= box)
+    held = [k for k in retained if k in patch]
+    if not held or any(joint_of[k] >= 0 for k in patch):  # MOUNT_PATCH >= h and the check above
+        raise AssertionError(f"the arm's square at {mount} holds no retained node or a joint's node")
+    master = centre if centre in patch else min(held, key=lambda k: (float(np.linalg.norm(uv[k] - mount)), k))
+    retained = tuple(k for k in retained if k == master or k not in patch)
+    return PlateMesh(n, a, uv, elements, centre, corners, joint_of, retained, mount, patch, master)
 
 
 @lru_cache(maxsize=32)
@@ -259,10 +314,11 @@ def plate_matrices(D: float, n: int, parameters: Parameters | None = None) -> tu
 
 
 @lru_cache(maxsize=64)
-def condensed_plate(D: float, n: int, parameters: Parameters | None = None) -> tuple:
+def condensed_plate(D: float, n: int, parameters: Parameters | None = None, mount: tuple | None = None) -> tuple:
     """The plate's stiffness and mass on its retained nodes, in platform axes.
 
-    The nodes of each joint's bolted square move rigidly with its corner node; the
+    The nodes of each joint's bolted square move rigidly with its corner node, those of
+    the arm's (``mount``, :func:`plate_mesh`) with its master node; the
     nodes between the retained ones are condensed statically (Guyan): their
     displacement is the static response to the retained nodes', so rigid motions
     are kept exactly and the stiffness is the full mesh's under loads at the retained
@@ -275,11 +331,12 @@ def condensed_plate(D: float, n: int, parameters: Parameters | None = None) -> t
         R = ``len(mesh.retained)``, in that order, six total (rigid + elastic) DOFs each.
     """
     p = parameters or Parameters()
-    mesh = plate_mesh(n, p.platform_half_width)
+    mesh = plate_mesh(n, p.platform_half_width, mount)
     K, M = plate_matrices(D, n, p)
     N, R = len(mesh.uv), len(mesh.retained)
     where = {k: i for i, k in enumerate(mesh.retained)}
-    free = [k for k in range(N) if k not in where and mesh.joint_of[k] < 0]
+    patch = set(mesh.mount_patch)
+    free = [k for k in range(N) if k not in where and mesh.joint_of[k] < 0 and k not in patch]
     # all nodes from the retained and the free ones: a bolted node follows its corner rigidly
     T = np.zeros((6 * N, 6 * (R + len(free))))
     for k in range(N):
@@ -289,6 +346,9 @@ def condensed_plate(D: float, n: int, parameters: Parameters | None = None) -> t
             c = mesh.corners[mesh.joint_of[k]]
             arm = np.append(mesh.uv[k] - mesh.uv[c], 0.0)
             T[6 * k:6 * k + 6, 6 * where[c]:6 * where[c] + 6] = rigid_block(arm)
+        elif k in patch:  # the arm's bolted square: rigid with its master
+            c = mesh.mount_master
+            T[6 * k:6 * k + 6, 6 * where[c]:6 * where[c] + 6] = rigid_block(np.append(mesh.uv[k] - mesh.uv[c], 0.0))
         else:
             i = R + free.index(k)
             T[6 * k:6 * k + 6, 6 * i:6 * i + 6] = np.eye(6)

@@ -54,7 +54,12 @@ effects) replaces the rigid platform and its masses by an elastic plate:
 * what rides on the platform: a ``joint_mass`` at A is nodal mass on the corner node;
   a ``payload`` and a ``point_mass`` on the platform hang by ``rigidLink('beam')`` from
   the plate node NEAREST to their point (from its corner node if that node lies in a
-  bolted square).
+  bolted square);
+* the hybrid robot's arm (``arm``): its base is bolted over the square of half side
+  ``arm.patch`` (:data:`~srrr_pin.references.opensees_hybrid.MOUNT_PATCH`, 75 mm) about
+  its mount point (u, v): a mount node at ``o + R (u, v, 0)`` is the ``rigidLink('beam')``
+  master of every plate node in that square and of the arm's root body (a square over a
+  joint's is an error); on the rigid platform the root body hangs from o.
 * solver: ARPACK (``-genBandArpack``) as for the rigid platform; on the 10 mm plate it
   agrees with a dense eigen solution of OpenSees' assembled K and M to 4e-9.
 
@@ -321,6 +326,19 @@ def opensees_modes(geometry, nodes_s: dict, parameters: Parameters | None = None
                     ops.rigidLink("beam", master, int(t))
                     master_of[int(t)] = master
 
+        mount_tag = None
+        if arm is not None:  # the arm's base bolted over a square about its mount: rigid with a mount node
+            mu, mv = (float(x) for x in arm.mount[:2])
+            mount_tag = node(o + R @ np.array([mu, mv, 0.0]))
+            half = arm.patch
+            for su, sv in CORNER_SIGNS:
+                if min(su * mu, sv * mv) + half > p.platform_half_width - patch - 1e-9:
+                    raise ValueError(f"the arm's bolted square at ({mu}, {mv}) overlaps a joint's square")
+            for (i, j), t in np.ndenumerate(plate_tags):
+                if max(abs(uv[i] - mu), abs(uv[j] - mv)) <= half * (1 + 1e-9):
+                    ops.rigidLink("beam", mount_tag, int(t))
+                    master_of[int(t)] = mount_tag
+
         def nearest(x):
             """The plate node nearest to the point x (world); a node of a bolted square: its corner node."""
             t = int(plate_flat_tags[np.argmin(np.linalg.norm(plate_flat_pos - x, axis=1))])
@@ -335,6 +353,9 @@ def opensees_modes(geometry, nodes_s: dict, parameters: Parameters | None = None
         def on_platform(x):
             return rigid(x, nearest(x))
 
+        def on_mount(x):
+            return rigid(x, mount_tag)
+
         def add_mass(t, m):
             plate_mass[t] = plate_mass.get(t, np.zeros(6)) + np.asarray(m, dtype=float)
     else:
@@ -344,6 +365,7 @@ def opensees_modes(geometry, nodes_s: dict, parameters: Parameters | None = None
         def on_platform(x):
             return rigid(x)
 
+        on_mount = on_platform
     Iu, Iv, Iw = p.platform_inertia
     if plate is not None:
         pass
@@ -446,7 +468,7 @@ def opensees_modes(geometry, nodes_s: dict, parameters: Parameters | None = None
         ops.uniaxialMaterial("Elastic", 900000 + n, float(k) * float(np.linalg.norm(xb - xa)))
         ops.element("Truss", next(etag) + 900000, node_tags[a], node_tags[b], 1.0, 900000 + n)
     if arm is not None:
-        for key, t in arm.build(ops, node, on_platform, etag, o, R).items():
+        for key, t in arm.build(ops, node, on_mount, etag, o, R).items():
             if key[0] == "point":  # the points asked for (sensors on the arm)
                 node_tags[("arm", *key)] = t
     for t, m in plate_mass.items():

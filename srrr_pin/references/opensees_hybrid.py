@@ -15,9 +15,11 @@ stiffnesses.  Everything else is written here:
   (:data:`~srrr_pin.references.opensees.PENALTY_TRANSLATION`,
   :data:`~srrr_pin.references.opensees.PENALTY_ROTATION`) on the five other relative motions;
 * the root body (the URDF's root link and what is fixed to it) hangs rigidly from
-  the platform: its nodes are ``rigidLink('beam')`` slaves of the platform node o
-  (or of the nearest plate node on an elastic platform), at ``o + R mount`` and the
-  root frame's axes along the platform's.
+  the platform: its nodes are ``rigidLink('beam')`` slaves of the platform node o, at
+  ``o + R mount`` and the root frame's axes along the platform's.  On an elastic
+  platform the arm's base is bolted over the square of half side :data:`MOUNT_PATCH`
+  about the mount point (u, v): the root body's nodes and every plate node in that
+  square are slaves of one mount node (:func:`~srrr_pin.references.opensees.opensees_modes`).
 
 :func:`reference_hybrid_modes` runs it inside the 4SRRR reference
 (:func:`~srrr_pin.references.opensees.opensees_modes`).
@@ -35,6 +37,9 @@ from ..core.modal import solve_eigen
 from .opensees import PENALTY_ROTATION, PENALTY_TRANSLATION, _zero_length
 
 ARM_ELEMENT_OFFSET = 700000  # element tags of the arm's zeroLength elements
+#: Half side (m) of the square of an elastic platform over which the arm's base is bolted (an input
+#: shared with srrr-pin's model: the same physical attachment, 150 mm square about the mount point).
+MOUNT_PATCH = 0.075
 
 
 @dataclass
@@ -240,6 +245,8 @@ class HybridArm:
     points : sequence of (key, link, uvw)
         Points (sensors) to report: ``uvw`` (m) in the frame of URDF link ``link``, each a
         massless node rigidly linked to its body, tagged ``("point", key)``.
+    patch : float
+        Half side (m) of the square of an elastic platform over which the base is bolted.
     """
 
     urdf: object
@@ -247,9 +254,13 @@ class HybridArm:
     mount: tuple
     stiffness: tuple
     points: tuple = ()
+    patch: float = MOUNT_PATCH
 
     def build(self, ops, node, on_platform, etag, origin, rotation) -> dict:
-        """Add the arm's nodes, rigid links, joints and masses; return ``(body, k) -> node tag`` of the masses."""
+        """Add the arm's nodes, rigid links, joints and masses; return ``(body, k) -> node tag`` of the masses.
+
+        ``on_platform(x)``: a new node at x (world) rigidly linked to what carries the root body.
+        """
         links, joints = parse_urdf(self.urdf)
         kin = forward_kinematics(links, joints, self.q)
         base = np.asarray(origin) + rotation @ np.asarray(self.mount, dtype=float)

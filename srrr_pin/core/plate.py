@@ -52,6 +52,7 @@ from functools import lru_cache
 
 import numpy as np
 
+from ..errors import ModelFileError
 from .coordinates import rigid_block
 from .parameters import CORNER_SIGNS, Parameters
 
@@ -266,8 +267,6 @@ def plate_mesh(n: int, half_width: float, mount: tuple | None = None) -> PlateMe
     mount = (float(mount[0]), float(mount[1]))
     for k, (su, sv) in enumerate(CORNER_SIGNS):  # open squares that intersect
         if min(su * mount[0], sv * mount[1]) + MOUNT_PATCH > (1.0 - JOINT_PATCH) * a - 1e-9:  # touching too
-            from ..errors import ModelFileError
-
             raise ModelFileError(f"arm.mount: (u, v) = ({mount[0]:g}, {mount[1]:g}) m puts the arm's bolted square "
                                  f"(half side {MOUNT_PATCH:g} m) over the square of limb {k + 1}'s A joint (side "
                                  f"{reach:.4g} m at its corner) on the elastic platform")

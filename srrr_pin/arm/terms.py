@@ -11,8 +11,9 @@ displacement is that of the platform point ``mount`` (world axes,
 :func:`~srrr_pin.core.coordinates.platform_point_map`; on an elastic platform the base
 is bolted over a square of the plate, whose nodes move rigidly with one master node, and
 the mount point with them: :data:`srrr_pin.core.plate.MOUNT_PATCH`) turned into root
-axes, ``blockdiag(R^T, R^T)`` with R the platform's orientation (root axes = platform axes).  That is the free flyer's velocity convention
-of Pinocchio, (v, omega) in the root frame, so the term is
+axes, ``blockdiag(R^T, R^T)`` with R the platform's orientation (root axes = platform
+axes).  That is the free flyer's velocity convention of Pinocchio, (v, omega) in the root
+frame, so the term is
 ``("M", pin.crba(q), Gamma)`` with Gamma (12, n) = [root map; the six arm coordinates].
 
 Stiffness.  ``("K", diag(k), the six arm coordinates)``: a torsional spring per joint,

@@ -71,6 +71,29 @@ def link_point_map(model, data, link: str, uvw) -> LocalMap:
     return LocalMap(gamma.cols, Rw @ point @ gamma.values, gamma.n)
 
 
+def point_mass_terms(arm, effect, layout, geometry) -> list:
+    """The mass term of a ``point_mass`` on arm link ``effect.link`` at ``effect.offset`` (its frame, m).
+
+    ``("M", diag(m, m, m, I, I, I), Gamma)`` with Gamma (6, n) the point's small
+    displacement and rotation in the link's axes (the mass and its rotary inertia are
+    isotropic, so any axes serve): the link frame's twist, its Jacobian at q (``pin.LOCAL``)
+    times :func:`arm_map`, moved to the point, ``(v + omega x p, omega)``.  A batch of
+    poses in ``geometry`` gives values of shape (P, 6, c).
+
+    Raises
+    ------
+    DataFormatError
+        The arm has no link ``effect.link``.
+    """
+    J, _ = link_frame(arm, effect.link)
+    gamma = arm_map(arm, layout, geometry)
+    p = np.asarray(effect.offset, dtype=float)
+    skew = np.array([[0.0, -p[2], p[1]], [p[2], 0.0, -p[0]], [-p[1], p[0], 0.0]])
+    point = np.vstack([J[:3] - skew @ J[3:], J[3:]])  # (6, 12), link axes
+    C = np.diag([effect.m] * 3 + [effect.I] * 3)
+    return [("M", C, LocalMap(gamma.cols, point @ gamma.values, gamma.n))]
+
+
 def link_point_position(model, geometry, link: str, uvw, pose=None) -> np.ndarray:
     """World position (m) of a point ``uvw`` in the frame of arm link ``link`` at the pose of ``geometry``.
 

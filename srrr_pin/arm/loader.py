@@ -34,6 +34,7 @@ import numpy as np
 
 from ..core.modal import solve_eigen
 from ..errors import ImplausibleInertiaWarning, ModelFileError
+from .hybrid import point_mass_terms as _point_mass_terms
 from .terms import ARM_JOINTS, arm_terms
 
 #: The example-robot-data release whose URDFs the named arms are (pinned in pyproject.toml).
@@ -271,6 +272,10 @@ class ArmModel:
     def terms(self, layout, geometry) -> list:
         """The arm's terms ``(matrix, C, Gamma)`` at the pose of ``geometry`` (:func:`.terms.arm_terms`)."""
         return arm_terms(self, layout, geometry)
+
+    def point_mass_terms(self, effect, layout, geometry) -> list:
+        """The term of a ``point_mass`` effect on one of the arm's links (:func:`.hybrid.point_mass_terms`)."""
+        return _point_mass_terms(self, effect, layout, geometry)
 
 
 @lru_cache(maxsize=512)

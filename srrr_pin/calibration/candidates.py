@@ -77,10 +77,8 @@ def sensor_masses(sensors, m: float) -> tuple:
     """A point mass ``m`` at every sensor: the sensors' own mass loading (empty if a sensor sits at a rod end)."""
     out = []
     for sensor in sensors:
-        if sensor.body == "platform":
-            out.append(PointMass("platform", m, offset=tuple(sensor.uvw)))
-        elif sensor.s is None:  # on the hybrid robot's arm: no point_mass record sits there
-            return ()
+        if sensor.body == "platform" or sensor.body.startswith("arm."):  # u, v, w: platform or link frame
+            out.append(PointMass(sensor.body, m, offset=tuple(sensor.uvw)))
         elif 0.0 < sensor.s < 1.0:
             out.append(PointMass(sensor.body, m, s=sensor.s))
         else:  # at a joint: a point mass there is a joint mass, not this family's

@@ -363,11 +363,12 @@ def batched_terms(model, data, geometry=None) -> list:
     Mo[..., 3:, 3:] = R @ np.diag(p.platform_inertia) @ np.swapaxes(R, -1, -2)
     if layout.plate is None:  # the elastic platform's plate carries its own mass
         terms.append(("M", Mo, selection(layout, layout.o, 6)))
+    arm = getattr(model, "arm", None)
+    if arm is not None:  # at the pose's own arm configuration, if it gives one (a batch of poses keeps the model's)
+        arm = arm.at_pose(getattr(data, "pose", None)) if single else arm
     for effect in model.effects:
-        terms.extend(effect_terms(effect, layout, geometry, p))
-    if getattr(model, "arm", None) is not None:  # the hybrid robot's arm (srrr_pin.arm.terms)
-        # at the pose's own arm configuration, if it gives one (a batch of poses keeps the model's)
-        arm = model.arm.at_pose(getattr(data, "pose", None)) if single else model.arm
+        terms.extend(effect_terms(effect, layout, geometry, p, arm))
+    if arm is not None:  # the hybrid robot's arm (srrr_pin.arm.terms)
         terms.extend(arm.terms(layout, geometry))
     return terms
 
@@ -482,16 +483,17 @@ def assemble_difference(model_a, model_b, data, dense: bool = False):
             terms.append(("M", rb.M_local - ra.M_local, maps[key]))
     # effects compared as multisets: two equal records (two equal payloads) count twice
     only_b = Counter(model_b.effects) - Counter(model_a.effects)
+    arm = None if arm_a is None else arm_a.at_pose(getattr(data, "pose", None))  # carries point masses on its links
     only_a = Counter(model_a.effects) - Counter(model_b.effects)
     for effect in model_b.effects:
         if only_b[effect] > 0:
             only_b[effect] -= 1
-            terms.extend(effect_terms(effect, layout, geometry, model_b.parameters))
+            terms.extend(effect_terms(effect, layout, geometry, model_b.parameters, arm))
     for effect in model_a.effects:
         if only_a[effect] > 0:
             only_a[effect] -= 1
             terms.extend((m, -np.asarray(c), g) for m, c, g in effect_terms(effect, layout, geometry,
-                                                                                 model_a.parameters))
+                                                                                 model_a.parameters, arm))
     if arm_a is not None and arm_a is not arm_b:  # the same arm, its joint springs may differ (arm_joint_compliance)
         dk = arm_b.stiffness - arm_a.stiffness
         if np.any(dk != 0.0):

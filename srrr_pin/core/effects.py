@@ -23,8 +23,9 @@ assembler adds it to the same global matrices as the nominal model:
   (N m) instead of a rigid body (:mod:`srrr_pin.core.plate`); its retained nodes
   (every other node of the mesh) other than o add six coordinates each.
 * ``point_mass``: a rigid mass m (kg) with isotropic rotary inertia I on a rod at s
-  (strictly inside: the point becomes an element node of its own) or on the platform
-  at ``offset`` (u, v, w); the sensors' own mass is one per sensor.
+  (strictly inside: the point becomes an element node of its own), on the platform
+  at ``offset`` (u, v, w), or on a link of the hybrid robot's arm (``arm.<link>``) at
+  ``offset`` in that link's frame; the sensors' own mass is one per sensor.
 * ``arm_joint_compliance`` (the hybrid robot only, :mod:`srrr_pin.arm`): the arm's joint
   springs differ from the stated ones, ``k`` (N m/rad) of one arm joint ``joint`` = 1..6,
   or one ``factor`` on all six.  It changes the arm's joint springs (its K term) and
@@ -123,7 +124,11 @@ class RodStiffness(_Checked):
 
 @dataclass(frozen=True)
 class PointMass(_Checked):
-    """A rigid point mass with isotropic rotary inertia at a point of a rod or of the platform."""
+    """A rigid point mass with isotropic rotary inertia at a point of a rod, of the platform or of an arm link.
+
+    ``body`` ``arm.<link>`` (the hybrid robot): ``offset`` is the point in that URDF link's
+    frame (m); the model checks that its arm has the link.
+    """
 
     body: str
     m: float
@@ -134,9 +139,10 @@ class PointMass(_Checked):
 
     def __post_init__(self):
         super().__post_init__()
-        if self.body == "platform":
+        if self.body == "platform" or self.on_arm:
             if self.offset is None or self.s is not None:
-                raise ModelFileError("point_mass on the platform: give offset (u, v, w) in m, not s")
+                where = "the platform" if self.body == "platform" else f"arm link {self.link}"
+                raise ModelFileError(f"point_mass on {where}: give offset (u, v, w) in m, not s")
         else:
             if self.s is None or self.offset is not None:
                 raise ModelFileError(f"point_mass on rod {self.body}: give s in (0, 1), not offset")
@@ -144,9 +150,19 @@ class PointMass(_Checked):
                 raise ModelFileError(f"point_mass on rod {self.body}: s must lie strictly inside (0, 1) "
                                      f"(at a joint use joint_mass), got {self.s!r}")
 
+    @property
+    def on_arm(self) -> bool:
+        """Whether the mass sits on a link of the hybrid robot's arm (``arm.<link>``)."""
+        return self.body.startswith("arm.")
+
+    @property
+    def link(self) -> str | None:
+        """The arm link of a mass on the arm, None elsewhere."""
+        return self.body[4:] if self.on_arm else None
+
     def rod(self):
-        """(limb, rod) of a point mass on a rod, None on the platform."""
-        if self.body == "platform":
+        """(limb, rod) of a point mass on a rod, None on the platform or the arm."""
+        if self.body == "platform" or self.on_arm:
             return None
         limb, rod = self.body.split(".")
         return int(limb[4:]), rod
@@ -367,8 +383,9 @@ FAMILY_TABLE = (
            {"body": (True, "body"), "m": (True, "nonneg"), "I": (False, "nonneg"), "s": (False, "positive"),
             "offset": (False, "vec3")},
            (Strength("m", 0.05, 1.0e-4, 5.0, sign=1, neutral=1.0e-4, weak=M_WEAK),),
-           "sensors", "rigid point mass m (kg), optional rotary inertia I, on a rod at s or on the platform at "
-           "offset; searched as the sensors' own mass (one m at every sensor)"),
+           "sensors", "rigid point mass m (kg), optional rotary inertia I, on a rod at s, on the platform at "
+           "offset, or on an arm link (arm.<link>) at offset in its frame; searched as the sensors' own mass "
+           "(one m at every sensor)"),
     Family("platform_compliance", PlatformCompliance,
            {"D": (True, "positive"), "elements": (False, "positive")},
            (Strength("D", *D_PLATE, sign=-1, neutral=D_PLATE[2]),),
@@ -433,8 +450,10 @@ def _check(kind, value, where):
             raise ModelFileError(f"{where}: limb must be 'all' or 1..4, got {value!r}")
         return int(value)
     if kind == "body":
-        if value != "platform" and not (isinstance(value, str) and re.fullmatch(r"limb[1-4]\.(AB|BC|CD)", value)):
-            raise ModelFileError(f"{where}: body must be 'platform' or limb<1-4>.<AB|BC|CD>, got {value!r}")
+        if value != "platform" and not (isinstance(value, str) and re.fullmatch(r"limb[1-4]\.(AB|BC|CD)|arm\.\S+",
+                                                                                value)):
+            raise ModelFileError(f"{where}: body must be 'platform', limb<1-4>.<AB|BC|CD> or arm.<link>, "
+                                 f"got {value!r}")
         return value
     if kind == "arm_joint":
         if isinstance(value, bool) or value not in range(1, 7):
@@ -603,7 +622,7 @@ def plate_map(layout, rotation) -> LocalMap:
     return LocalMap(cols, values, layout.n)
 
 
-def effect_terms(effect, layout, geometry, parameters=None) -> list:
+def effect_terms(effect, layout, geometry, parameters=None, arm=None) -> list:
     """Contributions ``(matrix, C, Gamma)`` of one effect at a pose.
 
     ``matrix`` is ``'K'`` or ``'M'``; the effect adds ``Gamma^T C Gamma`` to it
@@ -612,7 +631,9 @@ def effect_terms(effect, layout, geometry, parameters=None) -> list:
     values of shape (P, k, c).  Effects that change the rods
     (``rod_stiffness``, ``material``) act on the element sections instead and
     return nothing here.  ``parameters`` (default: the stated ones) give the plate
-    of ``platform_compliance`` its material, size and mass.
+    of ``platform_compliance`` its material, size and mass.  ``arm``: the hybrid robot's
+    arm at the pose (:class:`~srrr_pin.arm.ArmModel`), which carries a ``point_mass``
+    on one of its links (its ``point_mass_terms``).
     """
     terms = []
     if isinstance(effect, PlatformCompliance):
@@ -644,7 +665,11 @@ def effect_terms(effect, layout, geometry, parameters=None) -> list:
         terms.append(("M", effect.m * np.eye(3), platform_point_map(layout, geometry.rotation, effect.offset, 3)))
     elif isinstance(effect, PointMass):
         C = np.diag([effect.m] * 3 + [effect.I] * 3)
-        if effect.body == "platform":
+        if effect.on_arm:
+            if arm is None:
+                raise ModelFileError(f"point_mass on {effect.body}: the model has no arm")
+            terms.extend(arm.point_mass_terms(effect, layout, geometry))
+        elif effect.body == "platform":
             terms.append(("M", C, platform_point_map(layout, geometry.rotation, effect.offset)))
         else:
             key = effect.rod()

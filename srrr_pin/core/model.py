@@ -28,6 +28,7 @@ from .beam import MASS_KINDS, Section, rod_matrices
 from .coordinates import ROD_ORDER, build_layout, stack_node_rows
 from .effects import (
     ArmJointCompliance,
+    PointMass,
     RodStiffness,
     arm_joint_stiffness,
     compliant_feet,
@@ -320,6 +321,13 @@ def build_model(parameters: Parameters | None = None, effects=(), elements_per_r
     elif any(isinstance(e, ArmJointCompliance) for e in effects):
         raise ModelFileError("arm_joint_compliance: the model has no arm (the effect changes the hybrid robot's arm "
                              "joint springs; give an 'arm' object)")
+    for n, e in enumerate(effects):  # a point mass on an arm link: the arm must have the link
+        if isinstance(e, PointMass) and e.on_arm:
+            links = () if arm is None else tuple(link for body in arm.body_links for link in body)
+            if e.link not in links:
+                raise ModelFileError(f"effects[{n}]: point_mass on {e.body}: " + (
+                    "the model has no arm" if arm is None else
+                    f"arm {arm.name} has no link {e.link!r}; its links: {', '.join(links)}"))
     plate = platform_plate(effects)
     layout = build_layout(nodes, compliant_joints(effects), compliant_feet(effects),
                           plate=None if plate is None else plate_mesh(

@@ -16,6 +16,7 @@ Effects are built the way an FE analyst would build them:
 * foot compliance: a ``zeroLength`` element to a fixed ground node, x, y, z springs;
 * payload: a node rigidly linked to o carrying a translational nodal mass;
 * point mass: a nodal mass (m, m, m, I, I, I) at the rod node at s, or on a node rigidly linked to o;
+  on an arm link, the arm's (:class:`~srrr_pin.references.opensees_hybrid.HybridArm` ``masses``);
 * rod stiffness: per element section values; OpenSees ties the rotary inertia to
   the section (rho / A * I), so a second, massive element of negligible stiffness
   (E scaled by :data:`CARRIER_SCALE`) with the nominal section and the same shear
@@ -452,6 +453,10 @@ def opensees_modes(geometry, nodes_s: dict, parameters: Parameters | None = None
         if isinstance(e, Payload):
             ops.mass(on_platform(o + R @ np.asarray(e.offset)), e.m, e.m, e.m, 0.0, 0.0, 0.0)
         elif isinstance(e, PointMass):
+            if e.body.startswith("arm."):  # on an arm link: the arm carries it (HybridArm.masses)
+                if arm is None:
+                    raise ValueError(f"point mass on {e.body}: no arm")
+                continue
             if e.body == "platform":
                 host = on_platform(o + R @ np.asarray(e.offset))
             else:  # the rod node at s (the model puts one there)

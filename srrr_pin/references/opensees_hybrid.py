@@ -247,6 +247,10 @@ class HybridArm:
         massless node rigidly linked to its body, tagged ``("point", key)``.
     patch : float
         Half side (m) of the square of an elastic platform over which the base is bolted.
+    masses : sequence of (link, uvw, m, I)
+        Point masses (kg) with isotropic rotary inertia I (kg m^2) at ``uvw`` (m) in the frame
+        of URDF link ``link`` (a sensor's own mass): a nodal mass (m, m, m, I, I, I) on a node
+        rigidly linked to its body.
     """
 
     urdf: object
@@ -255,6 +259,7 @@ class HybridArm:
     stiffness: tuple
     points: tuple = ()
     patch: float = MOUNT_PATCH
+    masses: tuple = ()
 
     def build(self, ops, node, on_platform, etag, origin, rotation) -> dict:
         """Add the arm's nodes, rigid links, joints and masses; return ``(body, k) -> node tag`` of the masses.
@@ -289,6 +294,12 @@ class HybridArm:
                 t = attach(body, x)
                 ops.mass(t, float(m), float(m), float(m), 0.0, 0.0, 0.0)
                 tags[(name, i)] = t
+        for n, (link, uvw, m, inertia) in enumerate(self.masses):
+            if link not in kin.link_frames:
+                raise ValueError(f"point mass {n}: the URDF has no link {link!r}")
+            T = kin.link_frames[link]
+            t = attach(kin.link_body[link], T[:3, :3] @ np.asarray(uvw, dtype=float) + T[:3, 3])
+            ops.mass(t, *[float(m)] * 3, *[float(inertia)] * 3)
         for key, link, uvw in self.points:
             if link not in kin.link_frames:
                 raise ValueError(f"point {key}: the URDF has no link {link!r}")
@@ -301,13 +312,16 @@ def hybrid_arm_of(model, points=(), pose=None) -> HybridArm:
     """The :class:`HybridArm` of a model's arm: only its inputs (URDF path, q, mount, stiffnesses in use).
 
     The stiffnesses are those the model uses (the stated ones with its ``arm_joint_compliance``
-    effects applied); q is ``pose``'s own (``Pose.arm_q_deg``) where it gives one.
+    effects applied); q is ``pose``'s own (``Pose.arm_q_deg``) where it gives one; the
+    ``point_mass`` effects on arm links (body ``arm.<link>``) are its ``masses``.
     ``points``: see :class:`HybridArm`.
     """
     spec = model.arm.spec
     q_deg = spec.q_deg if getattr(pose, "arm_q_deg", None) is None else pose.arm_q_deg
+    masses = tuple((e.body[4:], tuple(e.offset), e.m, e.I) for e in model.effects
+                   if getattr(e, "family", None) == "point_mass" and e.body.startswith("arm."))
     return HybridArm(model.arm.urdf, tuple(math.radians(v) for v in q_deg), spec.mount,
-                     tuple(float(k) for k in model.arm.stiffness), tuple(points))
+                     tuple(float(k) for k in model.arm.stiffness), tuple(points), masses=masses)
 
 
 def reference_hybrid_modes(model, data, n_modes: int = 8, **options):

@@ -60,3 +60,30 @@ def test_softer_arm_joints_are_found_from_opensees_data(tmp_path, capsys):
     # poses the calibration never saw: within 1 % frequency RMS (seen: 0.007 %; the nominal arm: 29 %)
     assert _heldout_error(calibrated, truth) < 1.0
     assert _heldout_error(load_model(tmp_path / "base.json"), truth) > 10.0
+
+
+def test_the_sensors_own_mass_with_sensors_on_the_arm():
+    """0.12 kg at every sensor, three of them on arm links (point_mass on arm.<link>), in the OpenSees truth.
+
+    Restricted to stay near 7 s: five poses, two folds, the one family.
+    """
+    from srrr_pin.calibration import calibrate, result_model, selected_effects_json
+    from srrr_pin.calibration.candidates import sensor_masses
+
+    sensors = (*SENSORS, Sensor("a3", "arm.wrist_1_link", None, (0.0, 0.05, 0.0)))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        arm = load_arm(ArmSpec("ur5"))
+    held = (JointCompliance("B", 8.0e4),)
+    truth = build_model(effects=held + sensor_masses(sensors, 0.12), elements_per_rod=4, arm=arm)
+    data = synthesize(truth, TRAIN[:3] + TRAIN[-2:], sensors=sensors, seed=5, source="opensees")
+    base = build_model(effects=held, elements_per_rod=4, arm=arm)
+    result = calibrate(data, families=["point_mass"], n_folds=2, progress=False, workers=1, base=base)
+    assert [c.name for c in result.selected.spec.candidates] == ["point_mass at every sensor (sensor mass loading)"]
+    records = selected_effects_json(result.selected)
+    on_arm = [r for r in records if r["body"].startswith("arm.")]
+    assert [(r["body"], r["offset"]) for r in on_arm] == [(s.body, list(s.uvw)) for s in sensors[-3:]]
+    assert len(records) == len(sensors) and records[0]["m"] == pytest.approx(0.12, rel=0.05)  # seen: 0.1187 +- 0.0028
+    assert result.explained, result.message
+    assert _heldout_error(result_model(result), truth) < 0.15  # seen: 0.018 % (the base: 1.6 %)
+    assert _heldout_error(base, truth) > 1.0

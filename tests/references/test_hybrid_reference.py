@@ -7,7 +7,17 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from srrr_pin import FootCompliance, JointCompliance, Payload, Pose, build_model, compute_modes, named_pose, set_pose
+from srrr_pin import (
+    FootCompliance,
+    JointCompliance,
+    Payload,
+    PointMass,
+    Pose,
+    build_model,
+    compute_modes,
+    named_pose,
+    set_pose,
+)
 from srrr_pin.arm import ArmSpec, load_arm
 from srrr_pin.errors import ImplausibleInertiaWarning
 from srrr_pin.references.opensees_hybrid import (
@@ -91,3 +101,25 @@ def test_hybrid_matches_opensees(name):
     d0 = plain.createData()
     set_pose(plain, d0, pose)
     assert abs(compute_modes(plain, d0, 1)[0][0] / f[0] - 1) > 0.1
+
+
+ARM_MASSES = [PointMass("arm.forearm_link", 0.8, 1.0e-3, offset=(0.1, 0.02, 0.05)),
+              PointMass("arm.tool0", 0.3, offset=(0.0, 0.0, 0.03)),
+              PointMass("arm.shoulder_link", 0.5, 2.0e-3, offset=(0.0, 0.06, 0.0))]
+
+
+@pytest.mark.parametrize("name", ["ur5_paper1", "ur10_tilted_mount_q_k"])
+def test_point_masses_on_arm_links_match_opensees(name):
+    """A sensor's own mass on an arm link (point_mass on arm.<link>, offset in the link's frame): OpenSees
+    hangs each as a nodal mass on a node rigidly linked to its body."""
+    robot, pose, q, mount, k, effects = CASES[name]
+    model = build_model(elements_per_rod=10, effects=[*effects, *ARM_MASSES], arm=_arm(robot, q, mount, k))
+    data = model.createData()
+    set_pose(model, data, pose)
+    f, _ = compute_modes(model, data, 8)
+    ref = reference_hybrid_modes(model, data, 8).freq_hz
+    assert np.abs(f / ref - 1).max() < 1e-6  # seen 1.0e-7, 5e-8
+    bare = build_model(elements_per_rod=10, effects=effects, arm=model.arm)
+    d0 = bare.createData()
+    set_pose(bare, d0, pose)
+    assert np.abs(compute_modes(bare, d0, 8)[0] / f - 1).max() > 0.01  # the masses are there

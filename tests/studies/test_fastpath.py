@@ -10,6 +10,7 @@ from srrr_pin import (
     JointMass,
     Payload,
     PlatformCompliance,
+    PointMass,
     RodStiffness,
     build_model,
     compute_modes,
@@ -128,9 +129,10 @@ def test_pose_geometries_are_set_pose_stacked(model10):
         pose_geometries(model10, data, [POSES[1], far, POSES[2]])
 
 
-@pytest.mark.parametrize("arm", ["ur5", "ur10_q_mount"])
+@pytest.mark.parametrize("arm", ["ur5", "ur10_q_mount", "ur10_on_plate_with_tool_mass"])
 def test_fast_path_with_the_arm(arm):
-    """The hybrid robot: the arm's mass and springs go through the same assembler (seen: 2e-8, 7e-7)."""
+    """The hybrid robot: the arm's mass and springs go through the same assembler (seen: 2e-8, 7e-7; on the
+    elastic platform, bolted over its square, with a point mass on arm.tool0: 2e-8)."""
     import warnings
 
     from srrr_pin.arm import ArmSpec
@@ -139,7 +141,9 @@ def test_fast_path_with_the_arm(arm):
                                                        mount=(0.1, -0.05, 0.03))
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        model = build_model(elements_per_rod=10, effects=[JointCompliance("B", 8.0e4)], arm=spec)
+        effects = [JointCompliance("B", 8.0e4)] if arm != "ur10_on_plate_with_tool_mass" else [
+            PlatformCompliance(6.6e3), PointMass("arm.tool0", 0.3, offset=(0.0, 0.0, 0.03))]
+        model = build_model(elements_per_rod=10, effects=effects, arm=spec)
     ref = exact(model, POSES)
     f = FastSolver(model, 6).frequencies(POSES)
     assert np.abs(f / ref - 1).max() < TOLERANCE

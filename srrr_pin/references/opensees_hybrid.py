@@ -15,9 +15,11 @@ stiffnesses.  Everything else is written here:
   (:data:`~srrr_pin.references.opensees.PENALTY_TRANSLATION`,
   :data:`~srrr_pin.references.opensees.PENALTY_ROTATION`) on the five other relative motions;
 * the root body (the URDF's root link and what is fixed to it) hangs rigidly from
-  the platform: its nodes are ``rigidLink('beam')`` slaves of the platform node o
-  (or of the nearest plate node on an elastic platform), at ``o + R mount`` and the
-  root frame's axes along the platform's.
+  the platform: its nodes are ``rigidLink('beam')`` slaves of the platform node o, at
+  ``o + R mount`` and the root frame's axes along the platform's.  On an elastic
+  platform the arm's base is bolted over the square of half side :data:`MOUNT_PATCH`
+  about the mount point (u, v): the root body's nodes and every plate node in that
+  square are slaves of one mount node (:func:`~srrr_pin.references.opensees.opensees_modes`).
 
 :func:`reference_hybrid_modes` runs it inside the 4SRRR reference
 (:func:`~srrr_pin.references.opensees.opensees_modes`).
@@ -35,6 +37,9 @@ from ..core.modal import solve_eigen
 from .opensees import PENALTY_ROTATION, PENALTY_TRANSLATION, _zero_length
 
 ARM_ELEMENT_OFFSET = 700000  # element tags of the arm's zeroLength elements
+#: Half side (m) of the square of an elastic platform over which the arm's base is bolted (an input
+#: shared with srrr-pin's model: the same physical attachment, 150 mm square about the mount point).
+MOUNT_PATCH = 0.075
 
 
 @dataclass
@@ -240,6 +245,12 @@ class HybridArm:
     points : sequence of (key, link, uvw)
         Points (sensors) to report: ``uvw`` (m) in the frame of URDF link ``link``, each a
         massless node rigidly linked to its body, tagged ``("point", key)``.
+    patch : float
+        Half side (m) of the square of an elastic platform over which the base is bolted.
+    masses : sequence of (link, uvw, m, I)
+        Point masses (kg) with isotropic rotary inertia I (kg m^2) at ``uvw`` (m) in the frame
+        of URDF link ``link`` (a sensor's own mass): a nodal mass (m, m, m, I, I, I) on a node
+        rigidly linked to its body.
     """
 
     urdf: object
@@ -247,9 +258,14 @@ class HybridArm:
     mount: tuple
     stiffness: tuple
     points: tuple = ()
+    patch: float = MOUNT_PATCH
+    masses: tuple = ()
 
     def build(self, ops, node, on_platform, etag, origin, rotation) -> dict:
-        """Add the arm's nodes, rigid links, joints and masses; return ``(body, k) -> node tag`` of the masses."""
+        """Add the arm's nodes, rigid links, joints and masses; return ``(body, k) -> node tag`` of the masses.
+
+        ``on_platform(x)``: a new node at x (world) rigidly linked to what carries the root body.
+        """
         links, joints = parse_urdf(self.urdf)
         kin = forward_kinematics(links, joints, self.q)
         base = np.asarray(origin) + rotation @ np.asarray(self.mount, dtype=float)
@@ -278,6 +294,12 @@ class HybridArm:
                 t = attach(body, x)
                 ops.mass(t, float(m), float(m), float(m), 0.0, 0.0, 0.0)
                 tags[(name, i)] = t
+        for n, (link, uvw, m, inertia) in enumerate(self.masses):
+            if link not in kin.link_frames:
+                raise ValueError(f"point mass {n}: the URDF has no link {link!r}")
+            T = kin.link_frames[link]
+            t = attach(kin.link_body[link], T[:3, :3] @ np.asarray(uvw, dtype=float) + T[:3, 3])
+            ops.mass(t, *[float(m)] * 3, *[float(inertia)] * 3)
         for key, link, uvw in self.points:
             if link not in kin.link_frames:
                 raise ValueError(f"point {key}: the URDF has no link {link!r}")
@@ -290,13 +312,16 @@ def hybrid_arm_of(model, points=(), pose=None) -> HybridArm:
     """The :class:`HybridArm` of a model's arm: only its inputs (URDF path, q, mount, stiffnesses in use).
 
     The stiffnesses are those the model uses (the stated ones with its ``arm_joint_compliance``
-    effects applied); q is ``pose``'s own (``Pose.arm_q_deg``) where it gives one.
+    effects applied); q is ``pose``'s own (``Pose.arm_q_deg``) where it gives one; the
+    ``point_mass`` effects on arm links (body ``arm.<link>``) are its ``masses``.
     ``points``: see :class:`HybridArm`.
     """
     spec = model.arm.spec
     q_deg = spec.q_deg if getattr(pose, "arm_q_deg", None) is None else pose.arm_q_deg
+    masses = tuple((e.body[4:], tuple(e.offset), e.m, e.I) for e in model.effects
+                   if getattr(e, "family", None) == "point_mass" and e.body.startswith("arm."))
     return HybridArm(model.arm.urdf, tuple(math.radians(v) for v in q_deg), spec.mount,
-                     tuple(float(k) for k in model.arm.stiffness), tuple(points))
+                     tuple(float(k) for k in model.arm.stiffness), tuple(points), masses=masses)
 
 
 def reference_hybrid_modes(model, data, n_modes: int = 8, **options):

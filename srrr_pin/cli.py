@@ -546,6 +546,11 @@ def cmd_sweep(args) -> int:
     for r in result.results:
         f1 = f"{r['freq_hz'][:, 0].min():9.3f} .. {r['freq_hz'][:, 0].max():9.3f}" if r["status"] == "ok" else ""
         print(f"{r['name'][:40]:40s} {r['status']:>7s} {len(r['poses']):6d}  {f1}")
+    for r in result.results:
+        if r["exact_poses"]:
+            print(f"srrr-pin: design {r['name']!r}: {len(r['exact_poses'])} pose(s) with their own arm q solved "
+                  f"exactly ({', '.join(r['exact_poses'][:3])}{' ...' if len(r['exact_poses']) > 3 else ''})",
+                  file=sys.stderr)
     for r in result.failed:
         print(f"srrr-pin: design {r['name']!r} failed: {r['error']}", file=sys.stderr)
     return 1 if result.failed else 0

@@ -14,7 +14,9 @@ SPEC.json
       "designs": [
         {"name": "nominal"},
         {"name": "thin rods", "parameters": {"rod_outer_diameter": 0.06, "rod_inner_diameter": 0.046}},
-        {"name": "soft B", "effects": [{"family": "joint_compliance", "joint": "B", "k": 5.0e4}]}
+        {"name": "soft B", "effects": [{"family": "joint_compliance", "joint": "B", "k": 5.0e4}]},
+        {"name": "ur10 reaching", "arm": {"robot": "ur10", "q_deg": [0, -60, 60, -90, -90, 0]}},
+        {"name": "4SRRR alone", "arm": null}
       ],
       "vary": {"L_BC": [0.33, 0.35, 0.37]},
       "grid": {"pose": "paper1", "z": 0.35, "xy_range": "-0.1:0.1:0.05"},
@@ -27,7 +29,12 @@ SPEC.json
   default the stated parameters at t = 10.
 * ``designs`` (optional, default one design ``"base"``): each a ``name`` (unique) and
   overrides in the model-file format: ``parameters`` (merged into the base's, key
-  by key), ``effects`` (added to the base's), ``elements_per_rod``, ``mass``.
+  by key), ``effects`` (added to the base's), ``elements_per_rod``, ``mass``, ``arm``.
+* ``arm`` (the hybrid robot, in ``base`` or in a design; the model file's ``arm`` object,
+  docs/hybrid.md): a design's ``arm`` is merged into the base's key by key (``robot``,
+  ``q_deg``, ``mount``, ``joint_stiffness``, ``tool``), or is the design's arm where the
+  base has none; ``"arm": null`` is the 4SRRR alone.  A bad arm (an unknown robot, a q
+  of the wrong length or outside the joint limits, a bad mount) fails that design, named.
 * ``vary`` (optional): parameter name -> list of values; every design is combined
   with every combination (cartesian product), named ``"<design> name=value ..."``.
 * the poses: either ``grid`` (``pose`` ``paper1``/``paper2``, optional ``z`` and
@@ -35,7 +42,11 @@ SPEC.json
   design's geometry put them) or ``poses`` (a pose file, conventions.md columns,
   relative to SPEC.json; the same feet for every design).
 * ``modes`` (default 6), ``solver`` (``fast``, default, or ``exact``), ``rod_modes``
-  (fast path, default :data:`srrr_pin.studies.fastpath.DEFAULT_ROD_MODES`).
+  (fast path, default :data:`srrr_pin.studies.fastpath.DEFAULT_ROD_MODES`).  The fast
+  path keeps the model file's arm q; poses of a pose file that give their own arm q
+  (``arm_q1_deg .. arm_q6_deg``) are solved exactly instead (``compute_modes`` on the
+  full model), and named in ``designs.json`` (``exact_poses``).  A design without an
+  arm refuses such poses (their q would be dropped).
 
 Unknown keys, duplicated names, a bad grid are errors before anything runs.  A
 design that fails (an invalid parameter, a pose out of reach for its geometry,
@@ -45,7 +56,7 @@ the other designs' results are kept.
 Output (written whole or not at all, :mod:`srrr_pin.io.outputs`; a bad ``--out`` is refused
 before the designs run): ``DIR/results.csv`` (``design,pose,x,y,z,f1_hz,...``, designs in spec order,
 poses in grid order) and ``DIR/designs.json`` (per design: name, overrides, status
-``ok``/``failed``, error, seconds).  Each design's result depends only on the
+``ok``/``failed``, error, seconds, ``exact_poses``).  Each design's result depends only on the
 design (a task is one design, solved the same way as in a serial run), so the
 results do not depend on the scheduler, the workers or the order of completion.
 """
@@ -63,11 +74,11 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import SrrrPinError
+from ..errors import PoseError, SrrrPinError
 from ..io.tables import read_json
 
 SPEC_KEYS = ("base", "designs", "vary", "grid", "poses", "modes", "solver", "rod_modes")
-DESIGN_KEYS = ("name", "parameters", "effects", "elements_per_rod", "mass")
+DESIGN_KEYS = ("name", "parameters", "effects", "elements_per_rod", "mass", "arm")
 GRID_KEYS = ("pose", "z", "xy_range")
 
 
@@ -96,6 +107,14 @@ def _model_dict(base: dict, design: dict) -> dict:
     for key in ("elements_per_rod", "mass"):
         if key in design:
             out[key] = design[key]
+    if "arm" in design:
+        arm = design["arm"]
+        if arm is None:  # the 4SRRR alone
+            out.pop("arm", None)
+        elif isinstance(base.get("arm"), dict):
+            out["arm"] = {**base["arm"], **arm}
+        else:
+            out["arm"] = dict(arm)
     return out
 
 
@@ -133,6 +152,8 @@ def expand(spec: dict, source: str = "spec") -> tuple:
     base = spec.get("base", {})
     if not isinstance(base, dict):
         raise SweepSpecError(f"{source}: base must be a model-file object")
+    if "arm" in base and not isinstance(base["arm"], dict):
+        raise SweepSpecError(f"{source}: base.arm must be an object (the model file's arm), got {base['arm']!r}")
     raw = spec.get("designs", [{"name": "base"}])
     if not isinstance(raw, list) or not raw:
         raise SweepSpecError(f"{source}: designs must be a non-empty list")
@@ -148,6 +169,9 @@ def expand(spec: dict, source: str = "spec") -> tuple:
             raise SweepSpecError(f"{where}: needs a name (a non-empty string)")
         if not isinstance(d.get("parameters", {}), dict) or not isinstance(d.get("effects", []), list):
             raise SweepSpecError(f"{where}: parameters must be an object and effects a list")
+        if "arm" in d and d["arm"] is not None and not isinstance(d["arm"], dict):
+            raise SweepSpecError(f"{where} ({d['name']!r}): arm must be an object (the model file's arm, merged into "
+                                 f"the base's) or null (no arm), got {d['arm']!r}")
         designs.append(d)
     vary = spec.get("vary", {})
     if not isinstance(vary, dict) or any(not isinstance(v, list) or not v for v in vary.values()):
@@ -222,7 +246,8 @@ def run_design(design: Design, settings: dict) -> dict:
     dict
         ``name``, ``status`` (``'ok'``/``'failed'``), ``error`` (str or None),
         ``poses`` (names), ``positions`` (m, shape (p, 3)), ``freq_hz`` (p, modes),
-        ``seconds``.  Never raises for a bad design: its error is returned.
+        ``exact_poses`` (names of the poses the fast path left to the exact solution: they
+        give their own arm q), ``seconds``.  Never raises for a bad design: its error is returned.
     """
     import os
 
@@ -237,7 +262,7 @@ def run_design(design: Design, settings: dict) -> dict:
 
     t0 = time.perf_counter()
     out = dict(name=design.name, status="ok", error=None, poses=[], positions=np.zeros((0, 3)),
-               freq_hz=np.zeros((0, settings["modes"])), seconds=0.0)
+               freq_hz=np.zeros((0, settings["modes"])), exact_poses=[], seconds=0.0)
     try:
         model = model_from_dict(design.model, f"design {design.name!r}")
         if "grid" in settings:
@@ -254,17 +279,25 @@ def run_design(design: Design, settings: dict) -> dict:
         if n > model.n_dof:
             raise SweepSpecError(f"modes = {n} is more than the model's {model.n_dof} coordinates")
         ordered = [poses[i] for i in order]
-        if settings["solver"] == "fast":
-            values = FastSolver(model, n, settings["rod_modes"]).frequencies(ordered)
-        else:
+        own = [i for i, p in enumerate(ordered) if p.arm_q_deg is not None]
+        if own and model.arm is None:
+            raise PoseError(f"pose {ordered[own[0]].name} gives its own arm q (arm_q1_deg .. arm_q6_deg) but the "
+                            "design has no arm", ordered[own[0]].name)
+        # the fast path keeps the model file's arm q: poses with their own q are solved exactly
+        exact = np.arange(len(ordered)) if settings["solver"] == "exact" else np.array(own, dtype=int)
+        fast = np.setdiff1d(np.arange(len(ordered)), exact)
+        values = np.empty((len(ordered), n))
+        if fast.size:
+            values[fast] = FastSolver(model, n, settings["rod_modes"]).frequencies([ordered[i] for i in fast])
+        if exact.size:
             data = model.createData()
-            values = np.empty((len(ordered), n))
-            for i, pose in enumerate(ordered):
-                set_pose(model, data, pose)
+            for i in exact:
+                set_pose(model, data, ordered[i])
                 values[i] = compute_modes(model, data, n)[0]
         freq = np.empty_like(values)
         freq[order] = values
-        out.update(poses=[p.name for p in poses], positions=np.array([p.position for p in poses]), freq_hz=freq)
+        out.update(poses=[p.name for p in poses], positions=np.array([p.position for p in poses]), freq_hz=freq,
+                   exact_poses=[ordered[i].name for i in own] if settings["solver"] == "fast" else [])
     except Exception as exc:  # noqa: BLE001 - a failing design must not lose the others' results
         out.update(status="failed", error=f"{type(exc).__name__}: {exc}")
     out["seconds"] = time.perf_counter() - t0
@@ -396,7 +429,7 @@ def _write_results(out: Path, result: SweepResult) -> None:
                 w.writerow([r["name"], name, *(repr(float(v)) for v in pos), *(repr(float(v)) for v in f)])
     json_path = out / "designs.json"
     summary = [dict(name=d.name, overrides=d.overrides, model=d.model, status=r["status"], error=r["error"],
-                    poses=len(r["poses"]), seconds=round(r["seconds"], 4))
+                    poses=len(r["poses"]), exact_poses=r["exact_poses"], seconds=round(r["seconds"], 4))
                for d, r in zip(result.designs, result.results)]
     json_path.write_text(json.dumps({"scheduler": result.scheduler, "seconds": round(result.seconds, 4),
                                      "designs": summary}, indent=2) + "\n")

@@ -133,6 +133,9 @@ def test_sweep_command(tmp_path, capsys):
     ({"grid": {"pose": "paper1"}, "poses": "p.csv"}, "either grid or poses"),
     ({"grid": {"pose": "paper1"}, "solver": "magic"}, "solver must be"),
     ({"grid": {"pose": "paper1"}, "vary": {"E": []}}, "vary must map"),
+    ({"grid": {"pose": "paper1"}, "designs": [{"name": "a"}, {"name": "arm7", "arm": "ur7"}]},
+     r"designs\[1\] \('arm7'\): arm must be an object"),
+    ({"grid": {"pose": "paper1"}, "base": {"arm": ["ur5"]}}, "base.arm must be an object"),
 ])
 def test_bad_specs(tmp_path, capsys, spec, message):
     with pytest.raises(SweepSpecError, match=message):
@@ -206,3 +209,106 @@ def test_a_bad_sweep_out_is_refused_before_the_designs_run(tmp_path, capsys, mon
         assert main(["sweep", str(spec), "--out", str(out), "--serial"]) == 2
         assert re.search(message, capsys.readouterr().err)
     assert ran == [] and (mine / "notes.txt").read_text() == "the user's"
+
+
+# --- the hybrid robot: designs carrying an arm ----------------------------------------------------------
+ARM_Q = [30.0, -60.0, 110.0, -120.0, -80.0, 45.0]
+K_SOFT = [8.0e4, 9.0e4, 4.0e4, 1.0e4, 8.0e3, 6.0e3]
+OWN_Q = (20.0, -70.0, 100.0, -80.0, -90.0, 30.0)
+#: The arms the designs below resolve to, written out (not through the sweep's merge).
+ARM_DESIGNS = {"ur5 q": {"robot": "ur5", "q_deg": ARM_Q},
+               "ur10 mount": {"robot": "ur10", "q_deg": ARM_Q, "mount": [0.1, -0.05, 0.03], "joint_stiffness": K_SOFT}}
+
+
+@pytest.fixture(scope="module")
+def arm_spec(tmp_path_factory):
+    """Two arm designs (base arm ur5 at ARM_Q, one design with its own robot, mount and springs), a 4SRRR
+    design, two bad arms; three poses, the last with its own arm q."""
+    p1 = named_pose("paper1")
+    from srrr_pin.core.kinematics import Pose
+
+    poses = [p1, Pose("p1_tilt", (0.03, -0.02, 0.38), (4.0, -3.0, 7.0), p1.feet),
+             p1.with_arm_q(OWN_Q, "p1_own_q")]
+    path = tmp_path_factory.mktemp("arm_sweep") / "poses.csv"
+    write_poses(path, poses)
+    spec = {"base": {"elements_per_rod": 3, "arm": {"robot": "ur5", "q_deg": ARM_Q}},
+            "designs": [{"name": "ur5 q"},
+                        {"name": "ur10 mount", "arm": {"robot": "ur10", "mount": [0.1, -0.05, 0.03],
+                                                       "joint_stiffness": K_SOFT}},
+                        {"name": "4SRRR alone", "arm": None},
+                        {"name": "elbow 200", "arm": {"q_deg": [0, -90, 200, -90, -90, 0]}},
+                        {"name": "three q", "arm": {"q_deg": [0, -90, 90]}}],
+            "poses": str(path), "modes": 6, "rod_modes": 2}
+    return spec, poses
+
+
+@pytest.fixture(scope="module")
+def arm_serial(arm_spec):
+    return run_sweep(arm_spec[0], "serial")
+
+
+def test_arm_designs_equal_the_exact_hybrid(arm_spec, arm_serial):
+    """The fast path with each design's arm = compute_modes on the full hybrid.
+
+    Seen with 2 rod modes: 3e-10 (UR5), 4e-9 (UR10); the default 0 rod modes give 1.5e-6 for this UR10.
+    """
+    from srrr_pin import compute_modes, set_pose
+    from srrr_pin.io.model_file import model_from_dict
+
+    spec, poses = arm_spec
+    r = _by_name(arm_serial)
+    designs = {d.name: d for d in expand(spec)[0]}
+    assert designs["ur10 mount"].model["arm"] == {"robot": "ur10", "q_deg": ARM_Q, "mount": [0.1, -0.05, 0.03],
+                                                  "joint_stiffness": K_SOFT}  # merged into the base's key by key
+    assert "arm" not in designs["4SRRR alone"].model
+    f1 = {}
+    for name, arm in ARM_DESIGNS.items():
+        assert r[name]["status"] == "ok" and r[name]["poses"] == ["paper1", "p1_tilt", "p1_own_q"]
+        assert r[name]["exact_poses"] == ["p1_own_q"]  # the fast path keeps the model's q: that pose is exact
+        model = model_from_dict({"elements_per_rod": 3, "arm": arm})
+        data = model.createData()
+        exact = np.empty((3, 6))
+        for i, pose in enumerate(poses):
+            set_pose(model, data, pose)
+            exact[i] = compute_modes(model, data, 6)[0]
+        assert np.abs(r[name]["freq_hz"] / exact - 1).max() < 1e-6
+        assert np.abs(r[name]["freq_hz"][2] / exact[2] - 1).max() < 1e-12  # solved exactly at its own q
+        f1[name] = exact[0, 0]
+    # the arms matter: UR5 at ARM_Q 25.09 Hz, UR10 with soft springs 18.34 Hz (the 4SRRR alone: 41.6)
+    assert f1["ur5 q"] == pytest.approx(25.09, abs=0.05) and f1["ur10 mount"] == pytest.approx(18.34, abs=0.05)
+
+
+def test_bad_arms_fail_their_design_named(arm_serial):
+    r = _by_name(arm_serial)
+    assert r["elbow 200"]["status"] == "failed"
+    assert ("design 'elbow 200': arm ur5: q_deg[2] = 200 deg of joint 'elbow_joint' is outside its limits"
+            in r["elbow 200"]["error"])
+    assert "design 'three q': arm.q_deg: must have 6 values (deg), got 3" in r["three q"]["error"]
+    # a design without an arm never drops a pose's own arm q
+    assert r["4SRRR alone"]["status"] == "failed"
+    assert "pose p1_own_q gives its own arm q (arm_q1_deg .. arm_q6_deg) but the design has no arm" in \
+        r["4SRRR alone"]["error"]
+
+
+def test_arm_sweep_on_the_local_cluster(arm_spec, arm_serial, cluster):
+    on_cluster = run_sweep(arm_spec[0], cluster.scheduler_address)
+    for a, b in zip(arm_serial.results, on_cluster.results):
+        assert a["name"] == b["name"] and a["status"] == b["status"] and a["error"] == b["error"]
+        assert a["exact_poses"] == b["exact_poses"] and np.array_equal(a["freq_hz"], b["freq_hz"])
+
+
+def test_arm_sweep_command_on_a_grid(tmp_path, capsys):
+    """A grid (the fast path throughout) with the base's arm and a design without one; designs.json keeps the arm."""
+    spec = tmp_path / "spec.json"
+    spec.write_text(json.dumps({"base": {"elements_per_rod": 2, "arm": {"robot": "ur5"}},
+                                "designs": [{"name": "ur5"}, {"name": "alone", "arm": None}],
+                                "grid": {"pose": "paper1", "xy_range": "0:0.05:0.05"}, "modes": 2}))
+    assert main(["sweep", str(spec), "--out", str(tmp_path / "o"), "--serial"]) == 0
+    capsys.readouterr()
+    rows = list(csv.DictReader((tmp_path / "o" / "results.csv").open()))
+    f1 = {(r["design"], r["pose"]): float(r["f1_hz"]) for r in rows}
+    summary = {d["name"]: d for d in json.loads((tmp_path / "o" / "designs.json").read_text())["designs"]}
+    assert summary["ur5"]["model"]["arm"] == {"robot": "ur5"} and "arm" not in summary["alone"]["model"]
+    assert summary["ur5"]["exact_poses"] == []
+    centre = "x+0.0000_y+0.0000"
+    assert f1[("ur5", centre)] < 0.7 * f1[("alone", centre)]  # the arm's wrist modes come first

@@ -519,13 +519,18 @@ def cmd_map(args) -> int:
 
 
 def cmd_reductions(args) -> int:
-    from .studies.paper import format_table3, table3
+    from .studies.paper import format_table3, table3, table3_label
 
     model = model_from_args(args)
+    hybrid = getattr(model, "arm", None) is not None
     print("Table 3 of Wang et al. (2025): reductions over the same assembly, side by side with the paper.")
     print(f"t = {model.elements_per_rod}, {model.n_dof} coordinates; times are ms per pose on this machine "
           "(the solution from assembled K, M; the fast path from the pose).")
-    print(format_table3(table3(model, repeat=args.repeat)))
+    if hybrid:
+        print(f"The hybrid (arm {model.arm.name}): every method reduces the full hybrid's K, M (the arm's six "
+              "coordinates are masters of the joint-master condensations, slaves of the platform-master ones); "
+              "errors are against the exact hybrid.")
+    print(format_table3(table3(model, repeat=args.repeat), table3_label(model), hybrid))
     return 0
 
 

@@ -302,25 +302,47 @@ def table3(model=None, poses=("paper1", "paper2"), n_modes: int = 6, repeat: int
     return rows
 
 
-def format_table3(rows) -> str:
-    """Readable text of :func:`table3` rows, each pose with the paper's Table 3 below ours."""
+def table3_label(model) -> str:
+    """What :func:`format_table3` says the rows are of: elements per rod, parameters, the arm if any."""
+    from ..core.parameters import Parameters
+
+    label = f"t = {model.elements_per_rod}, " + ("stated parameters" if model.parameters == Parameters()
+                                                   else "the model file's parameters")
+    if model.effects:
+        label += f", {len(model.effects)} effect(s)"
+    arm = getattr(model, "arm", None)
+    if arm is not None:
+        s = arm.spec
+        label += (f"; the hybrid: arm {arm.name} at q = ({', '.join(f'{v:g}' for v in s.q_deg)}) deg, mount "
+                  f"({', '.join(f'{v:g}' for v in s.mount)}) m")
+    return label
+
+
+def format_table3(rows, label: str = "t = 10, stated parameters", hybrid: bool = False) -> str:
+    """Readable text of :func:`table3` rows, each pose with the paper's Table 3 below ours.
+
+    ``label`` says what the rows are of (:func:`table3_label`); ``hybrid``: the rows are of a
+    model with an arm, so the paper's rows (the 4SRRR alone) are no reference for them, only
+    for the methods' errors.
+    """
 
     head = f"{'method':42s}" + "".join(f"{'f' + str(i + 1):>10s}" for i in range(6))
     out = []
     for pose_name in dict.fromkeys(r["pose"] for r in rows):
         mine = [r for r in rows if r["pose"] == pose_name]
-        out.append(f"== {pose_name}: srrr-pin (t = 10, stated parameters) ==")
+        out.append(f"== {pose_name}: srrr-pin ({label}) ==")
         out.append(head + f"{'max err %':>11s}{'iter':>6s}{'size':>6s}{'ms/pose':>9s}")
         for r in mine:
             it = "/" if r["iterations"] is None else str(r["iterations"])
             out.append(f"{r['method']:42s}" + "".join(f"{v:10.3f}" for v in r["freq_hz"][:6])
                        + f"{np.abs(r['error_pct']).max():11.4f}{it:>6s}{r['size']:6d}{r['ms']:9.2f}")
-        out.append("errors vs our exact solution (%)")
+        out.append("errors vs our exact solution" + (" of the hybrid" if hybrid else "") + " (%)")
         for r in mine[1:]:
             out.append(f"{r['method']:42s}" + "".join(f"{v:10.4f}" for v in r["error_pct"][:6]))
         paper = TABLE3[pose_name]
         exact = np.array(paper["exact"][0])
-        out.append(f"-- {pose_name}: the paper's Table 3 (its own parameters; errors vs its exact row) --")
+        alone = "the 4SRRR alone, " if hybrid else ""
+        out.append(f"-- {pose_name}: the paper's Table 3 ({alone}its own parameters; errors vs its exact row) --")
         out.append(head + f"{'max err %':>11s}{'iter':>6s}{'s/pose':>9s}")
         for key in ("exact", "SIM", "Guyan", "Kuhar"):
             f, it, sec = paper[key]

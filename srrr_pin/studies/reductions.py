@@ -28,11 +28,13 @@ the same assembler run over a condensed model); none has its own physics.
 Master coordinates of Guyan and Kuhar (:func:`master_coordinates`): ``"joints"``
 (default), every coordinate that is not an interior rod node: the platform X_o,
 the joints X_B, X_C, the foot rotations and any effect coordinate (66 of them for
-the nominal model at any t): the interior rod nodes are the slaves.  ``"platform"``:
-X_o alone (6 masters).  With the joint masters Guyan is within 0.32 % in f1-f6 at
-t = 10 (as good as t = 1); the paper's Guyan misses its f4-f6 by ~280 %, which the
-platform masters reproduce in kind (f1-f2 close, the highest modes off by 60-90 %),
-so the paper kept far fewer masters than the joints (it does not say which).
+the nominal model at any t; the hybrid's six arm joint deflections too, 72): the
+interior rod nodes are the slaves.  ``"platform"``: X_o alone (6 masters; the hybrid's
+arm joints are slaves that follow statically, so its arm modes beyond f1 are lost).
+With the joint masters Guyan is within 0.32 % in f1-f6 at t = 10 (as good as t = 1);
+the paper's Guyan misses its f4-f6 by ~280 %, which the platform masters reproduce in
+kind (f1-f2 close, the highest modes off by 60-90 %), so the paper kept far fewer
+masters than the joints (it does not say which).
 
 Since a rod's local matrices do not depend on the pose, its Craig-Bampton
 superelement can be built once in rod axes (:func:`craig_bampton_model`): the

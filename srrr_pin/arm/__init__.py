@@ -3,10 +3,11 @@
 :mod:`~srrr_pin.arm.loader` loads and checks the arm (Pinocchio, free-flyer root);
 :mod:`~srrr_pin.arm.terms` puts it into the assembly (six joint-deflection coordinates,
 its mass over the platform's coordinates, its springs); :mod:`~srrr_pin.arm.hybrid`
-gives the tool-point quantities (static compliance, modal participation).
+gives the tool-point quantities (static compliance, modal participation) and each mode's
+kinetic energy share of the arm.
 """
 
-from .hybrid import ToolParticipation, tool_compliance, tool_map, tool_participation
+from .hybrid import ToolParticipation, arm_energy_share, tool_compliance, tool_map, tool_participation
 from .loader import (
     ARMS,
     DEFAULT_JOINT_STIFFNESS,
@@ -23,6 +24,6 @@ from .terms import ARM_JOINTS, arm_map, arm_terms
 
 __all__ = [
     "ARMS", "ARM_JOINTS", "ArmModel", "ArmSpec", "DEFAULT_JOINT_STIFFNESS", "DEFAULT_Q_DEG",
-    "EXAMPLE_ROBOT_DATA_VERSION", "ToolParticipation", "arm_from_dict", "arm_map", "arm_terms", "arm_urdf_path",
-    "example_robot_data_dir", "load_arm", "tool_compliance", "tool_map", "tool_participation",
+    "EXAMPLE_ROBOT_DATA_VERSION", "ToolParticipation", "arm_energy_share", "arm_from_dict", "arm_map", "arm_terms",
+    "arm_urdf_path", "example_robot_data_dir", "load_arm", "tool_compliance", "tool_map", "tool_participation",
 ]

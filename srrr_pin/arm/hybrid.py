@@ -183,6 +183,43 @@ def tool_participation(model, data, n_modes: int | None = None) -> ToolParticipa
     return ToolParticipation(freq.copy(), g, trans, rot, int(np.argmax(trans)) + 1)
 
 
+def arm_energy_share(model, data, phi) -> np.ndarray:
+    """Each mode's share of kinetic energy carried by the arm's links: ``phi^T M_arm phi / phi^T M phi``.
+
+    ``M_arm = Gamma^T crba(q) Gamma`` is the arm's mass term (:func:`~srrr_pin.arm.terms.arm_map`,
+    at the pose's own arm q where it gives one) and M the assembled mass matrix (assembled
+    first if ``data`` does not hold it).  M is the arm's term plus the rest's (rods, platform,
+    effects), each positive semidefinite, so every share lies in [0, 1] and the rest's is one
+    minus it.  It does not depend on how the modes are normalised.
+
+    Parameters
+    ----------
+    model : Model
+        With an arm (a full model or one condensed by the fast path).
+    data : Data
+        With a pose set.
+    phi : ndarray, shape (n,) or (n, N)
+        Mode shapes over the model's coordinates (e.g. ``data.modes``).
+
+    Returns
+    -------
+    ndarray, shape (N,) (a float for one mode of shape (n,))
+        Dimensionless, 0..1.
+    """
+    arm = _arm_of(model, data)
+    if data.M is None:
+        from ..core.assembly import assemble
+
+        assemble(model, data)
+    phi = np.asarray(phi, dtype=float)
+    X = phi.reshape(phi.shape[0], -1)
+    g = arm_map(arm, model.layout, data.geometry).toarray() @ X  # (12, N): root twist and joint rates
+    arm_part = np.einsum("ij,ij->j", g, arm.M @ g)
+    total = np.einsum("ij,ij->j", X, data.M @ X)
+    share = arm_part / total
+    return float(share[0]) if phi.ndim == 1 else share
+
+
 def format_tool(model, data, n_modes: int) -> str:
     """The ``srrr-pin modes --tool`` text: the tool's 6x6 compliance and the mode that dominates its motion."""
     arm = _arm_of(model)

@@ -33,8 +33,9 @@ SPEC.json
 * ``arm`` (the hybrid robot, in ``base`` or in a design; the model file's ``arm`` object,
   docs/hybrid.md): a design's ``arm`` is merged into the base's key by key (``robot``,
   ``q_deg``, ``mount``, ``joint_stiffness``, ``tool``), or is the design's arm where the
-  base has none; ``"arm": null`` is the 4SRRR alone.  A bad arm (an unknown robot, a q
-  of the wrong length or outside the joint limits, a bad mount) fails that design, named.
+  base has none; ``"arm": null`` is the 4SRRR alone.  A URDF path (``robot``) is relative
+  to SPEC.json's folder.  A bad arm (an unknown robot, a q of the wrong length or outside
+  the joint limits, a bad mount) fails that design, named.
 * ``vary`` (optional): parameter name -> list of values; every design is combined
   with every combination (cartesian product), named ``"<design> name=value ..."``.
 * the poses: either ``grid`` (``pose`` ``paper1``/``paper2``, optional ``z`` and
@@ -119,11 +120,24 @@ def _model_dict(base: dict, design: dict) -> dict:
 
 
 def load_spec(path) -> dict:
-    """Read SPEC.json (``poses`` made relative to its folder)."""
+    """Read SPEC.json (``poses`` and an arm's URDF path made relative to its folder)."""
+    from ..arm.loader import ARMS
+
     path = Path(path)
     spec = read_json(path, SweepSpecError)
-    if isinstance(spec, dict) and isinstance(spec.get("poses"), str):
+    if not isinstance(spec, dict):
+        return spec
+    if isinstance(spec.get("poses"), str):
         spec["poses"] = str((path.parent / spec["poses"]).resolve())
+    # a URDF given by a relative path is found beside SPEC.json (the workers may run elsewhere)
+    base = spec.get("base")
+    arms = [base.get("arm")] if isinstance(base, dict) else []
+    designs = spec.get("designs")
+    arms += [d.get("arm") for d in designs if isinstance(d, dict)] if isinstance(designs, list) else []
+    for arm in arms:
+        robot = arm.get("robot") if isinstance(arm, dict) else None
+        if isinstance(robot, str) and robot and robot not in ARMS and not Path(robot).is_absolute():
+            arm["robot"] = str((path.parent / robot).resolve())
     return spec
 
 

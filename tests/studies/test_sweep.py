@@ -312,3 +312,26 @@ def test_arm_sweep_command_on_a_grid(tmp_path, capsys):
     assert summary["ur5"]["exact_poses"] == []
     centre = "x+0.0000_y+0.0000"
     assert f1[("ur5", centre)] < 0.7 * f1[("alone", centre)]  # the arm's wrist modes come first
+
+
+def test_a_urdf_path_in_a_spec_is_relative_to_the_spec(tmp_path, capsys):
+    import shutil
+
+    from srrr_pin.arm import arm_urdf_path
+
+    (tmp_path / "robots").mkdir()
+    shutil.copy(arm_urdf_path("ur10"), tmp_path / "robots" / "my_arm.urdf")
+    spec = tmp_path / "spec.json"
+    spec.write_text(json.dumps({"base": {"elements_per_rod": 1, "arm": {"robot": "ur5"}},
+                                "designs": [{"name": "mine", "arm": {"robot": "robots/my_arm.urdf"}},
+                                            {"name": "ur10", "arm": {"robot": "ur10"}},
+                                            {"name": "missing", "arm": {"robot": "robots/none.urdf"}}],
+                                "grid": {"pose": "paper1", "xy_range": "0:0:0.01"}, "modes": 3}))
+    assert main(["sweep", str(spec), "--out", str(tmp_path / "o"), "--serial"]) == 1  # 'missing' failed
+    err = capsys.readouterr().err
+    missing = tmp_path / "robots" / "none.urdf"
+    assert f"design 'missing' failed: ModelFileError: design 'missing': arm.robot: URDF file {missing} does not exist" \
+        in err
+    rows = csv.DictReader((tmp_path / "o" / "results.csv").open())
+    f = {r["design"]: [float(r[f"f{k}_hz"]) for k in (1, 2, 3)] for r in rows}
+    assert f["mine"] == f["ur10"]  # the same URDF, found beside the spec

@@ -290,6 +290,17 @@ def test_bad_arms_fail_their_design_named(arm_serial):
         r["4SRRR alone"]["error"]
 
 
+def test_arm_sweep_command_names_the_exact_poses(arm_spec, tmp_path, capsys):
+    path = tmp_path / "spec.json"
+    path.write_text(json.dumps(arm_spec[0]))
+    assert main(["sweep", str(path), "--out", str(tmp_path / "o"), "--serial"]) == 1  # three designs failed
+    err = capsys.readouterr().err
+    assert "design 'ur10 mount': 1 pose(s) with their own arm q solved exactly (p1_own_q)" in err
+    assert "design 'elbow 200' failed: ModelFileError: design 'elbow 200': arm ur5: q_deg[2] = 200 deg" in err
+    summary = {d["name"]: d for d in json.loads((tmp_path / "o" / "designs.json").read_text())["designs"]}
+    assert summary["ur5 q"]["exact_poses"] == ["p1_own_q"] and summary["4SRRR alone"]["overrides"] == {"arm": None}
+
+
 def test_arm_sweep_on_the_local_cluster(arm_spec, arm_serial, cluster):
     on_cluster = run_sweep(arm_spec[0], cluster.scheduler_address)
     for a, b in zip(arm_serial.results, on_cluster.results):

@@ -531,14 +531,19 @@ def cmd_map(args) -> int:
 
 
 def cmd_reductions(args) -> int:
-    from .studies.paper import format_table3, table3
+    from .studies.paper import format_table3, table3, table3_label
 
     model = model_from_args(args)
     note_undamped(model, "reductions")
+    hybrid = getattr(model, "arm", None) is not None
     print("Table 3 of Wang et al. (2025): reductions over the same assembly, side by side with the paper.")
     print(f"t = {model.elements_per_rod}, {model.n_dof} coordinates; times are ms per pose on this machine "
           "(the solution from assembled K, M; the fast path from the pose).")
-    print(format_table3(table3(model, repeat=args.repeat)))
+    if hybrid:
+        print(f"The hybrid (arm {model.arm.name}): every method reduces the full hybrid's K, M (the arm's six "
+              "coordinates are masters of the joint-master condensations, slaves of the platform-master ones); "
+              "errors are against the exact hybrid.")
+    print(format_table3(table3(model, repeat=args.repeat), table3_label(model), hybrid))
     return 0
 
 
@@ -559,6 +564,11 @@ def cmd_sweep(args) -> int:
     for r in result.results:
         f1 = f"{r['freq_hz'][:, 0].min():9.3f} .. {r['freq_hz'][:, 0].max():9.3f}" if r["status"] == "ok" else ""
         print(f"{r['name'][:40]:40s} {r['status']:>7s} {len(r['poses']):6d}  {f1}")
+    for r in result.results:
+        if r["exact_poses"]:
+            print(f"srrr-pin: design {r['name']!r}: {len(r['exact_poses'])} pose(s) with their own arm q solved "
+                  f"exactly ({', '.join(r['exact_poses'][:3])}{' ...' if len(r['exact_poses']) > 3 else ''})",
+                  file=sys.stderr)
     for r in result.failed:
         print(f"srrr-pin: design {r['name']!r} failed: {r['error']}", file=sys.stderr)
     return 1 if result.failed else 0

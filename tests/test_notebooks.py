@@ -42,7 +42,11 @@ def test_notebook_runs(path, kernel_dirs):
     client = NotebookClient(nb, km=km, timeout=CELL_TIMEOUT, allow_errors=False,
                             resources={"metadata": {"path": str(NOTEBOOKS)}})
     start = time.perf_counter()
-    client.execute()  # raises CellExecutionError (with the traceback) on the first failing cell
+    try:
+        client.execute()  # raises CellExecutionError (with the traceback) on the first failing cell
+    finally:  # nbclient leaves a kernel it was given running: seven idle kernels stayed alive to the suite's end
+        if km.has_kernel:
+            km.shutdown_kernel(now=True)
     elapsed = time.perf_counter() - start
     print(f"{path.name}: {elapsed:.1f} s")
     outputs = [o for c in nb.cells if c.cell_type == "code" for o in c.get("outputs", [])]

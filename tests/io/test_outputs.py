@@ -56,11 +56,19 @@ def _children(pid) -> list:
     return [int(p) for p in out.split()]
 
 
+#: The command line, run once the package is imported: it says so on stderr, so that ``after_s`` counts from the
+#: start of the command's work (on a loaded machine the imports alone took over a second, and a Ctrl-C there
+#: is Python's, before srrr-pin's handler exists).
+_RUN_AFTER_IMPORT = ("import sys; from srrr_pin.cli import main; print('imported', file=sys.stderr, flush=True); "
+                     "sys.exit(main(sys.argv[1:]))")
+
+
 def _interrupt(args, after_s, cwd):
     # a shell's background jobs (and some CI runners) start with Ctrl-C ignored: give the child a terminal's
-    proc = subprocess.Popen([sys.executable, "-m", "srrr_pin.cli", *args], cwd=cwd, stdout=subprocess.PIPE,
+    proc = subprocess.Popen([sys.executable, "-c", _RUN_AFTER_IMPORT, *args], cwd=cwd, stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True, env={**os.environ, "OPENBLAS_NUM_THREADS": "1"},
                             preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    assert proc.stderr.readline().strip() == "imported"
     time.sleep(after_s)
     children = _children(proc.pid)
     proc.send_signal(signal.SIGINT)

@@ -11,6 +11,7 @@ argument of every call, never state.
 from __future__ import annotations
 
 import math
+from collections import OrderedDict
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -20,7 +21,7 @@ from ..core.interpolation import sensor_matrix
 from ..core.modal import frequencies_hz, margin_for, solve_eigen
 from ..core.model import build_model, set_pose
 from ..core.parameters import Parameters
-from ..correlation.pairing import pair_modes
+from ..correlation.pairing import group_bases, pair_modes
 from .candidates import Spec
 
 
@@ -100,13 +101,18 @@ def pose_residual(freq, shapes, f_model, A_model, pairing):
     if shapes is None:
         return fr, [], None
     shape_res, macs = [], np.full(len(freq), np.nan)
-    for j, g in enumerate(pairing.groups):
-        mask = ~np.isnan(shapes[j])
-        if not mask.any():
+    masks = ~np.isnan(shapes)
+    bases = {}  # the paired groups' bases, one stacked QR per sensor mask (group_bases)
+    for key in {masks[j].tobytes() for j in range(len(freq)) if masks[j].any()}:
+        rows = [j for j in range(len(freq)) if masks[j].tobytes() == key]
+        for j, Q in zip(rows, group_bases(A_model[masks[rows[0]]], [pairing.groups[j] for j in rows])):
+            bases[j] = Q
+    for j in range(len(pairing.groups)):
+        if j not in bases:
             shape_res.append(None)
             continue
-        psi = shapes[j, mask]
-        Q, _ = np.linalg.qr(A_model[mask][:, list(g)])
+        psi = shapes[j, masks[j]]
+        Q = bases[j]
         r = psi - Q @ (Q.T @ psi)
         shape_res.append(r)
         macs[j] = 1.0 - float(r @ r)
@@ -127,6 +133,40 @@ class PoseWork:
     M0: object = None
 
 
+#: Parameter points whose models, modal solutions and Jacobian rows an evaluator keeps: a
+#: least-squares step evaluates a trial point, may reject it and go back, and the fit's
+#: end, its uncertainties and its cross-validation come back to the same point.
+POINT_CACHE = 8
+#: Models an evaluator keeps (a point and its finite-difference neighbours, for several points).
+MODEL_CACHE = 64
+
+
+@dataclass
+class _Point:
+    """What an evaluator computed at one parameter point (per pose, filled as asked for)."""
+
+    states: dict = field(default_factory=dict)  # pose -> ModalState
+    pairing: dict = field(default_factory=dict)  # pose -> Pairing
+    jacobian: dict = field(default_factory=dict)  # (pose, pairing, fd_step) -> unweighted parts
+
+
+def _key(x) -> bytes:
+    """An exact cache key of parameter values (bytes: no two different floats share one)."""
+    return np.asarray(x, dtype=float).tobytes()
+
+
+def _lru_get(cache: OrderedDict, key, build, size: int):
+    """``cache[key]``, built on a miss; the least recently used entries beyond ``size`` dropped."""
+    hit = cache.get(key)
+    if hit is not None:
+        cache.move_to_end(key)
+        return hit
+    value = cache[key] = build()
+    while len(cache) > size:
+        cache.popitem(last=False)
+    return value
+
+
 @dataclass
 class ModalState:
     """Full eigen solution of a pose: lam (n,), Phi (n, n), f (n,) Hz, A = S Phi (L, n)."""
@@ -135,6 +175,10 @@ class ModalState:
     Phi: np.ndarray
     f: np.ndarray
     A: np.ndarray
+
+    def __post_init__(self):
+        for a in (self.lam, self.Phi, self.f, self.A):  # kept by the evaluator and shared: never changed
+            a.setflags(write=False)
 
 
 def normalise_shapes(shapes) -> np.ndarray | None:
@@ -184,6 +228,10 @@ class Evaluator:
         self.parameters = parameters
         self.elements = elements
         self.x_ref = spec.x0() if x_ref is None else np.asarray(x_ref, dtype=float)
+        # per instance, keyed by the exact parameter values (never by id): what was computed at a point is
+        # reused, not recomputed, so results are those of computing everything afresh
+        self._models: OrderedDict = OrderedDict()
+        self._points: OrderedDict = OrderedDict()
         self.model_ref = self.model(self.x_ref)
         self.poses = {}
         for pose in measured.poses:
@@ -195,11 +243,15 @@ class Evaluator:
             S = sensor_matrix(self.model_ref, data, measured.sensors)
             self.poses[pose.name] = PoseWork(pose.name, data, S, pm.freq_hz, normalise_shapes(pm.shapes),
                                              modes_to_pair(pm.labels.max(), self.model_ref.n_dof), K0, M0)
-        self._modal_key, self._modal = None, None
-        self._pairing_key, self._pairing = None, {}
 
     def model(self, x):
-        return self.base.build(self.parameters, self.fixed_effects + self.spec.effects(x), self.elements, self.mass)
+        """The model at parameter values ``x`` (kept for the last :data:`MODEL_CACHE` points asked for)."""
+        x = np.asarray(x, dtype=float)
+        return _lru_get(self._models, _key(x), lambda: self.base.build(
+            self.parameters, self.fixed_effects + self.spec.effects(x), self.elements, self.mass), MODEL_CACHE)
+
+    def _point(self, x) -> _Point:
+        return _lru_get(self._points, _key(x), _Point, POINT_CACHE)
 
     def matrices(self, x, name):
         w = self.poses[name]
@@ -209,40 +261,42 @@ class Evaluator:
         dK, dM = assemble_difference(self.model_ref, model, w.data, dense=True)
         return w.K0 + dK, w.M0 + dM
 
-    def modal(self, x) -> dict:
-        """Full eigen solutions at ``x`` for every pose (cached for the last x)."""
-        key = tuple(np.asarray(x, dtype=float))
-        if self._modal_key == key:
-            return self._modal
+    def modal(self, x, names=None) -> dict:
+        """Full eigen solutions at ``x`` for poses ``names`` (default: all), solved once per point and pose."""
+        point = self._point(x)
         out = {}
-        for name, w in self.poses.items():
-            lam, Phi = solve_eigen(*self.matrices(x, name), solver="dense")
-            lam = np.clip(lam, 0.0, None)
-            out[name] = ModalState(lam, Phi, frequencies_hz(lam), w.S @ Phi)
-        self._modal_key, self._modal = key, out
+        for name in names or self.poses:
+            st = point.states.get(name)
+            if st is None:
+                w = self.poses[name]
+                lam, Phi = solve_eigen(*self.matrices(x, name), solver="dense")
+                lam = np.clip(lam, 0.0, None)
+                st = point.states[name] = ModalState(lam, Phi, frequencies_hz(lam), w.S @ Phi)
+            out[name] = st
         return out
 
     def pair(self, x, names=None) -> dict:
-        """Pairing of every pose's measured modes at ``x`` (cached with the modal solution)."""
-        states = self.modal(x)
-        if self._pairing_key != self._modal_key:
-            self._pairing_key, self._pairing = self._modal_key, {}
-        cache = self._pairing
+        """Pairing of the measured modes of poses ``names`` (default: all) at ``x`` (kept with the point)."""
+        point = self._point(x)
+        names = list(names or self.poses)
+        states = self.modal(x, [n for n in names if n not in point.pairing])
         out = {}
-        for name in names or self.poses:
-            if name not in cache:
+        for name in names:
+            if name not in point.pairing:
                 w, st = self.poses[name], states[name]
                 K = w.n_model
-                cache[name] = pair_modes(w.freq, st.f[:K], w.shapes, st.A[:, :K] if w.shapes is not None else None)
-            out[name] = cache[name]
+                point.pairing[name] = pair_modes(w.freq, st.f[:K], w.shapes,
+                                                 st.A[:, :K] if w.shapes is not None else None)
+            out[name] = point.pairing[name]
         return out
 
     # --- residuals -----------------------------------------------------------------------------
     def parts(self, x, pairing, names=None):
         """Unweighted residuals per pose: :func:`pose_residual` at ``x``."""
-        states = self.modal(x)
+        names = list(names or self.poses)
+        states = self.modal(x, names)
         out = {}
-        for name in names or self.poses:
+        for name in names:
             w, st = self.poses[name], states[name]
             out[name] = pose_residual(w.freq, w.shapes, st.f, st.A, pairing[name])
         return out
@@ -279,8 +333,18 @@ class Evaluator:
         names = list(names or self.poses)
         if pairing is None:
             pairing = self.pair(x, names)
-        derivatives = {n: self.derivative_matrices(x, n, fd_step) for n in names}
-        return self.jacobian_from(x, weights, pairing, derivatives, names)
+        # each pose's unweighted rows depend on that pose's pairing alone, not on the weights: kept with the
+        # point for the next fit stage, the fit's uncertainties and its cross-validation, which come back to it
+        cache = self._point(x).jacobian
+        rows = []
+        for name in names:
+            key = (name, pairing[name], fd_step)
+            part = cache.get(key)
+            if part is None:
+                part = cache[key] = self._jacobian_part(x, name, pairing[name],
+                                                        self.derivative_matrices(x, name, fd_step))
+            rows.extend(self._weighted(x, name, pairing[name], part, weights))
+        return np.vstack(rows) if rows else np.zeros((0, 0))
 
     def jacobian_from(self, x, weights: Weights, pairing, derivatives: dict, names) -> np.ndarray:
         """Weighted residual Jacobian for given ``derivatives[pose] = [(dK_i, dM_i), ...]``.
@@ -289,34 +353,49 @@ class Evaluator:
         the full modal expansion, leaving out the mode's own group (whose rotation does
         not change the compared subspace).
         """
-        states = self.modal(x)
         rows = []
         for name in names:
-            w, st, pr = self.poses[name], states[name], pairing[name]
-            derivs = derivatives[name]
-            group_of = {k: g for g in pr.groups for k in g}
-            idx = sorted(group_of)
-            pos = {k: i for i, k in enumerate(idx)}
-            Phi_k = st.Phi[:, idx]
-            lam = st.lam
-            dlam = np.zeros((len(derivs), len(idx)))
-            dphi = np.zeros((len(derivs), st.Phi.shape[0], len(idx)))
-            for i, (dK, dM) in enumerate(derivs):
-                P = st.Phi.T @ (dK @ Phi_k)
-                Q = st.Phi.T @ (dM @ Phi_k)
-                for c, k in enumerate(idx):
-                    F = P[:, c] - lam[k] * Q[:, c]
-                    dlam[i, c] = F[k]
-                    others = np.ones(lam.size, dtype=bool)
-                    others[list(group_of[k])] = False
-                    coef = np.zeros(lam.size)
-                    coef[others] = F[others] / (lam[k] - lam[others])
-                    coef[k] = -0.5 * Q[k, c]
-                    dphi[i, :, c] = st.Phi @ coef
-            df = dlam / (8 * np.pi**2 * np.maximum(st.f[idx], 1e-12))
-            rows.append(np.array([df[:, pos[k]] / w.freq[j] for j, k in enumerate(pr.index)]) / weights.sigma_f)
-            if w.shapes is None or not weights.use_shapes:
-                continue
+            part = self._jacobian_part(x, name, pairing[name], derivatives[name])
+            rows.extend(self._weighted(x, name, pairing[name], part, weights))
+        return np.vstack(rows) if rows else np.zeros((0, 0))
+
+    def _jacobian_part(self, x, name, pr, derivs) -> dict:
+        """One pose's unweighted frequency rows (m, p) and its eigenvector derivatives (:meth:`jacobian_from`)."""
+        w, st = self.poses[name], self.modal(x, [name])[name]
+        group_of = {k: g for g in pr.groups for k in g}
+        idx = sorted(group_of)
+        pos = {k: i for i, k in enumerate(idx)}
+        Phi_k = st.Phi[:, idx]
+        lam = st.lam
+        dlam = np.zeros((len(derivs), len(idx)))
+        dphi = np.zeros((len(derivs), st.Phi.shape[0], len(idx)))
+        for i, (dK, dM) in enumerate(derivs):
+            P = st.Phi.T @ (dK @ Phi_k)
+            Q = st.Phi.T @ (dM @ Phi_k)
+            for c, k in enumerate(idx):
+                F = P[:, c] - lam[k] * Q[:, c]
+                dlam[i, c] = F[k]
+                others = np.ones(lam.size, dtype=bool)
+                others[list(group_of[k])] = False
+                coef = np.zeros(lam.size)
+                coef[others] = F[others] / (lam[k] - lam[others])
+                coef[k] = -0.5 * Q[k, c]
+                dphi[i, :, c] = st.Phi @ coef
+        df = dlam / (8 * np.pi**2 * np.maximum(st.f[idx], 1e-12))
+        freq = np.array([df[:, pos[k]] / w.freq[j] for j, k in enumerate(pr.index)])
+        for a in (freq, dphi):
+            a.setflags(write=False)
+        return {"freq": freq, "dphi": dphi, "pos": pos, "shapes": None, "n": len(derivs)}
+
+    def _weighted(self, x, name, pr, part: dict, weights: Weights) -> list:
+        """One pose's Jacobian rows, weighted: frequencies, then each shape (computed once, when first asked)."""
+        rows = [part["freq"] / weights.sigma_f]
+        w = self.poses[name]
+        if w.shapes is None or not weights.use_shapes:
+            return rows
+        if part["shapes"] is None:
+            st, dphi, pos = self.modal(x, [name])[name], part["dphi"], part["pos"]
+            blocks = []
             for j, g in enumerate(pr.groups):
                 mask = ~np.isnan(w.shapes[j])
                 if not mask.any():
@@ -326,13 +405,15 @@ class Evaluator:
                 Apinv = np.linalg.pinv(A)
                 I_P = np.eye(A.shape[0]) - A @ Apinv
                 a_psi, r_perp = Apinv @ psi, I_P @ psi
-                J = np.zeros((A.shape[0], len(derivs)))
-                for i in range(len(derivs)):
+                J = np.zeros((A.shape[0], part["n"]))
+                for i in range(part["n"]):
                     dA = w.S[mask] @ dphi[i][:, [pos[k] for k in g]]
                     # r = (I - P) psi, dP = (I - P) dA A+ + (A+)^T dA^T (I - P)
                     J[:, i] = -(I_P @ (dA @ a_psi) + Apinv.T @ (dA.T @ r_perp))
-                rows.append(J / weights.sigma_s)
-        return np.vstack(rows) if rows else np.zeros((0, 0))
+                J.setflags(write=False)
+                blocks.append(J)
+            part["shapes"] = blocks
+        return rows + [J / weights.sigma_s for J in part["shapes"]]
 
     def shape_dofs(self, pairing, name) -> list:
         """Per measured mode: the degrees of freedom of its shape residual (valid components - group size)."""

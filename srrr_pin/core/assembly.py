@@ -206,7 +206,10 @@ def assemble_many(terms, n: int, count: int, dense: bool = False, poses: int | N
         out = np.zeros((P, count * n * n))
         sym = [0.5 * (B + np.swapaxes(B, -1, -2)) for B in blocks]
         for b, members, idx in _dense_plan(n, col_sets, owners):
-            out[:, idx] += np.broadcast_to(sym[b][:, members], (P, len(members)) + sym[b].shape[2:]).reshape(P, -1)
+            part = sym[b][:, members]
+            if part.shape[0] != P:  # a term shared by all poses of a batch
+                part = np.broadcast_to(part, (P,) + part.shape[1:])
+            out[:, idx] += part.reshape(P, -1)
         out = out.reshape(P, count, n, n)
         return list(out[0]) if poses is None else out
     if not blocks:

@@ -69,9 +69,25 @@ def group_macs(meas_shapes, model_shapes, groups) -> np.ndarray:
         psi = meas_shapes[np.ix_(rows, np.flatnonzero(mask))]
         psi = psi / np.linalg.norm(psi, axis=1, keepdims=True)
         A = model_shapes[mask]
-        for c, g in enumerate(groups):
-            q, _ = np.linalg.qr(A[:, list(g)])
+        for c, q in zip(range(len(groups)), group_bases(A, groups)):
             out[rows, c] = np.sum((psi @ q) ** 2, axis=1)
+    return out
+
+
+def group_bases(A, groups) -> list:
+    """An orthonormal basis (QR) of the columns ``A[:, g]`` of each group ``g``, in order.
+
+    The groups of one size are factorised as one stack (``numpy.linalg.qr`` factorises each
+    matrix of a stack as it would alone: the same bases, one call instead of one per group).
+    """
+    out = [None] * len(groups)
+    by_size: dict = {}
+    for c, g in enumerate(groups):
+        by_size.setdefault(len(g), []).append(c)
+    for members in by_size.values():
+        Q, _ = np.linalg.qr(np.stack([A[:, list(groups[c])] for c in members]))
+        for i, c in enumerate(members):
+            out[c] = Q[i]
     return out
 
 

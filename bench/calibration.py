@@ -1,12 +1,19 @@
-"""Calibration benchmark (not a timed test): ``python bench/calibration.py`` (``make bench``).
+"""Calibration benchmark (not a timed test): ``python bench/calibration.py`` (``make bench``), a few minutes.
 
-Calibration over all families on 12 poses x 6 modes with shapes (issue 3's
-benchmark; the goal is under 60 s on the 2-core CI machine).  The data come
-from a truth model with an undeclared joint compliance (OpenSeesPy, so not our
-own model), 0.3 % frequency noise, 3 % shape noise and missing modes.  Prints
-the wall time of ``calibrate`` with 1 and with 2 worker processes (the ratio is
-the speed-up measured in the same run), what it selected and the identified
-value against the truth.
+Prints calibration's cost as a ratio measured in ONE run: the wall time of
+``calibrate`` (all families, as ``srrr-pin calibrate`` runs it) divided by the
+time of one OpenSeesPy pose solution (build + eigen, t = 10, built as a user would
+for speed: bench/run.py's (a)) timed in the same process just before and just
+after, so that both see the same machine load: "equivalent OpenSeesPy pose
+solutions" (goal: 2,000 or fewer).  The CPU time (this process and its worker
+processes) over the OpenSees pose's CPU time is printed too: it does not depend on
+how busy the machine is.  With it, what was selected and the cross-validated
+frequency error.
+
+Data: the example lab (``srrr_pin/data/example_lab/train``, default), or
+``--synthetic``: 12 poses x 6 modes with shapes from an OpenSees truth model with an
+undeclared joint compliance, 0.3 % frequency noise, 3 % shape noise, missing modes
+(issue 3's benchmark; identified value against the truth).
 """
 
 from __future__ import annotations
@@ -18,38 +25,89 @@ for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
 
 import argparse  # noqa: E402
 import platform  # noqa: E402
+import resource  # noqa: E402
 import time  # noqa: E402
+from pathlib import Path  # noqa: E402
 
-from srrr_pin import JointCompliance, build_model, named_pose  # noqa: E402
+import numpy as np  # noqa: E402
+
+from srrr_pin import JointCompliance, build_model, named_pose, set_pose  # noqa: E402
 from srrr_pin.calibration import calibrate, selected_effects_json  # noqa: E402
+from srrr_pin.references.opensees import reference_modes  # noqa: E402
 from srrr_pin.references.synthetic import synthesize, workspace_poses  # noqa: E402
 
 TRUTH = JointCompliance("B", 8.0e4)
+EXAMPLE_LAB = Path(__file__).resolve().parents[1] / "srrr_pin" / "data" / "example_lab" / "train"
+#: bench/run.py's (a): Penalty handler, 6 + 2 modes asked, nodal platform mass.
+COMPETENT = dict(constraints="Penalty", margin=2, platform_mass="nodal")
+#: Goal of issue 13: calibration costs at most this many OpenSeesPy pose solutions.
+GOAL = 2000
+
+
+def cpu_seconds() -> float:
+    """CPU time of this process and of its finished children (the calibration's worker processes), s."""
+    own, kids = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    return own.ru_utime + own.ru_stime + kids.ru_utime + kids.ru_stime
+
+
+def opensees_pose(poses) -> tuple:
+    """Wall and CPU seconds of one OpenSeesPy pose solution (build + eigen, t = 10), the median over ``poses``."""
+    model = build_model(elements_per_rod=10)
+    data = model.createData()
+    walls, cpus = [], []
+    for pose in poses:
+        set_pose(model, data, pose)  # geometry only; OpenSees builds and solves its own model
+        w, c = time.perf_counter(), time.process_time()
+        reference_modes(model, data, 6, shapes=False, **COMPETENT)
+        walls.append(time.perf_counter() - w)
+        cpus.append(time.process_time() - c)
+    return float(np.median(walls)), float(np.median(cpus))
 
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--workers", type=int, nargs="+", default=[1, 2], help="worker counts to time")
+    ap.add_argument("--workers", type=int, nargs="+", default=[2],
+                    help="worker counts to time (default 2, as srrr-pin calibrate on 2 cores)")
+    ap.add_argument("--synthetic", action="store_true", help="issue 3's synthetic data instead of the example lab")
+    ap.add_argument("--opensees-poses", type=int, default=15, help="OpenSees poses timed before and after (15)")
     args = ap.parse_args()
-    poses = workspace_poses(named_pose("paper1"), 8, seed=1) + workspace_poses(named_pose("paper2"), 4, seed=2,
-                                                                              prefix="T")
-    truth = build_model(effects=[TRUTH], elements_per_rod=4)
-    data = synthesize(truth, poses, seed=3, source="opensees")
-    print(f"machine: {platform.machine()}, {os.cpu_count()} cores; data: {len(poses)} poses, "
-          f"{data.n_frequencies} frequencies with shapes; truth: {TRUTH}")
-    times = {}
+    if args.synthetic:
+        poses = (workspace_poses(named_pose("paper1"), 8, seed=1)
+                 + workspace_poses(named_pose("paper2"), 4, seed=2, prefix="T"))
+        data = synthesize(build_model(effects=[TRUTH], elements_per_rod=4), poses, seed=3, source="opensees")
+        what = f"synthetic, truth {TRUTH}"
+    else:
+        from srrr_pin.io.measured import read_measured
+
+        data = read_measured(EXAMPLE_LAB)
+        poses = list(data.poses)
+        what = f"example lab {EXAMPLE_LAB.relative_to(EXAMPLE_LAB.parents[3])}"
+    print(f"machine: {platform.machine()}, {os.cpu_count()} cores, load average "
+          f"{', '.join(f'{v:.1f}' for v in os.getloadavg())}; data: {what}, {len(data.poses)} poses, "
+          f"{data.n_frequencies} frequencies")
+    reference = [p for p in poses if not getattr(p, "arm_q_deg", None)] or [named_pose("paper1")]
+    reference = (reference * args.opensees_poses)[:args.opensees_poses]
+    before = opensees_pose(reference)
+    results = {}
     for w in args.workers:
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), cpu_seconds()
         result = calibrate(data, progress=False, workers=w)
-        times[w] = time.perf_counter() - t0
+        results[w] = (time.perf_counter() - t0, cpu_seconds() - c0, result)
+    after = opensees_pose(reference)
+    os_wall, os_cpu = (before[0] + after[0]) / 2, (before[1] + after[1]) / 2
+    print(f"one OpenSeesPy pose solution (t = 10, bench/run.py (a)): {1e3 * os_wall:.1f} ms wall, "
+          f"{1e3 * os_cpu:.1f} ms CPU (median of {len(reference)} poses, before {1e3 * before[0]:.1f} ms and "
+          f"after {1e3 * after[0]:.1f} ms)")
+    for w, (wall, cpu, result) in results.items():
         found = selected_effects_json(result.selected)
-        print(f"workers={w}: {times[w]:6.1f} s  selected {result.selected.spec.name}  "
-              f"{[(e['family'], e.get('joint'), round(e.get('k', float('nan')))) for e in found]}  "
-              f"CV frequency RMS {result.nominal.cv.freq_rms_pct:.2f} % -> {result.selected.cv.freq_rms_pct:.3f} %")
-    if len(times) > 1:
-        base = times[min(times)]
-        for w, t in sorted(times.items()):
-            print(f"  speed-up with {w} workers: {base / t:.2f}x (goal: under 60 s)")
+        values = [(e["family"], e.get("joint"), *(round(v, 4 - int(np.floor(np.log10(abs(v))))) if v else v
+                                                  for k, v in e.items() if isinstance(v, float)))
+                  for e in found]
+        print(f"workers={w}: {wall:6.1f} s wall, {cpu:6.1f} s CPU = {wall / os_wall:,.0f} equivalent OpenSeesPy "
+              f"pose solutions (wall; goal <= {GOAL:,}), {cpu / os_cpu:,.0f} (CPU)")
+        print(f"  selected {result.selected.spec.name}  {values}")
+        print(f"  CV frequency RMS {result.nominal.cv.freq_rms_pct:.3f} % -> {result.selected.cv.freq_rms_pct:.4f} %, "
+              f"CV score {result.selected.cv_score:.6f}")
 
 
 if __name__ == "__main__":

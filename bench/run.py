@@ -14,13 +14,18 @@ z = 0.35 m, x, y in -0.1:0.1:0.01, feet of paper1: 441 poses), t = 10:
 (b)  our exact sparse solution: set_pose + assemble + shift-invert (and the dense
      LAPACK one that ``compute_modes`` uses below 1500 coordinates, on a subset);
 (c)  the fast path of ``srrr-pin map`` (``compute_map``: condensation, warm-started
-     subspace iteration, residual correction).
+     subspace iteration, residual correction);
+(h)  the hybrid robot (the 4SRRR with the UR5 on its platform, docs/hybrid.md): the fast
+     path of its map against an OpenSeesPy model of the hybrid
+     (``references/opensees_hybrid.py``, built as (a)) per pose, with the largest f1-f6
+     deviation of both from our exact hybrid solution.
 
 It prints ms per pose (wall and CPU of this process), the ratios, the largest
 f1-f6 deviation of (c) from (a) and (b) (and, on the paper2 grid with its
 repeated pair, from the exact solution), peak memory, the whole-process time of
 ``srrr-pin map`` for 441 poses minus that for one pose divided by 440, and the
-speed-up of a Dask sweep with two workers.  BLAS runs single-threaded
+speed-up of a Dask sweep with two workers.  ``--parts`` runs a subset (e.g.
+``--parts hybrid``; the ratios of a part are always measured within it).  BLAS runs single-threaded
 (``OPENBLAS_NUM_THREADS=1`` unless set otherwise), as OpenSees' reference BLAS does.
 """
 
@@ -139,6 +144,40 @@ def parallel_control(n=4_000_000):
     return serial / parallel
 
 
+def hybrid(poses, step):
+    """(h): the hybrid robot's map fast path against the OpenSees hybrid, per pose, in this run."""
+    import warnings
+
+    from srrr_pin.arm import ArmSpec
+    from srrr_pin.references.opensees_hybrid import reference_hybrid_modes
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the UR5's stated inertias (ImplausibleInertiaWarning)
+        model = build_model(elements_per_rod=10, arm=ArmSpec("ur5"))
+    n = len(poses)
+    data = model.createData()
+    f_os = []
+    with Clock() as c_os:
+        for pose in poses:
+            set_pose(model, data, pose)  # geometry only; OpenSees builds and solves its own hybrid
+            f_os.append(reference_hybrid_modes(model, data, 6, **COMPETENT).freq_hz[:6])
+    with Clock() as c_fast:
+        f_fast = compute_map(model, "paper1", parse_range(f"-0.1:0.1:{step}"), None, 0.35).freq_hz.reshape(n, -1)
+    with Clock() as c_exact:
+        f_exact = exact(model, poses, "sparse")
+    os_ms, fast_ms, exact_ms = c_os.per(n), c_fast.per(n), c_exact.per(n)
+    print(f"\nhybrid robot (4SRRR + UR5 at its stated q, t = 10, {model.n_dof} coordinates), {n} poses of the grid")
+    print(f"  (h-a) OpenSeesPy hybrid build + eigen (as (a)):         {os_ms[0]:8.2f} ms wall {os_ms[1]:8.2f} ms CPU")
+    print(f"  (h-b) srrr-pin exact (set_pose + assemble + shift-invert): {exact_ms[0]:8.2f} ms wall "
+          f"{exact_ms[1]:8.2f} ms CPU")
+    print(f"  (h-c) srrr-pin map fast path:                          {fast_ms[0]:8.2f} ms wall "
+          f"{fast_ms[1]:8.2f} ms CPU")
+    print(f"  fast path vs OpenSees hybrid: {os_ms[0] / fast_ms[0]:.1f}x wall, {os_ms[1] / fast_ms[1]:.1f}x CPU "
+          "(goal 20x)")
+    print(f"  largest |f / f_exact - 1| over f1-f6: fast path {dev(f_fast, f_exact):.1e}, OpenSees hybrid "
+          f"{dev(f_os, f_exact):.1e} (goal 0.1 %)")
+
+
 def sweep_spec(designs):
     diameters = np.linspace(0.060, 0.080, designs)
     return {"base": {"elements_per_rod": 10},
@@ -148,11 +187,19 @@ def sweep_spec(designs):
             "grid": {"pose": "paper1", "xy_range": "-0.1:0.1:0.01"}}
 
 
+#: The parts of the benchmark, in the order they run.
+PARTS = ("process", "core", "breakdown", "sweep", "hybrid")
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--subset", type=int, default=7, help="every N-th grid pose for the slow variants (default 7)")
     ap.add_argument("--designs", type=int, default=8, help="designs of the Dask sweep (default 8)")
     ap.add_argument("--quick", action="store_true", help="a coarse 5 x 5 grid instead of 21 x 21 (smoke test)")
+    ap.add_argument("--parts", nargs="+", choices=PARTS, default=list(PARTS),
+                    help="what to run (default all): core = (a), (a0), (b), (b'), (c) and accuracy; process = the "
+                         "whole srrr-pin map process; breakdown = why fe_reference is slow; sweep = Dask; "
+                         "hybrid = (h)")
     args = ap.parse_args()
 
     from importlib.metadata import version
@@ -168,89 +215,105 @@ def main():
           f"{', '.join(f'{v:.1f}' for v in os.getloadavg())}")
     print(f"grid: paper1 Fig. 8, {n} poses (z = 0.35 m, x, y in -0.1:0.1:{step}), t = 10, {model.n_dof} coordinates")
 
-    # whole-process time of the map command first (a fresh process each; before this one grows)
-    with tempfile.TemporaryDirectory() as tmp:
-        one = min(map_process(f"{tmp}/one", "0:0:0.01") for _ in range(2))
-        full = min(map_process(f"{tmp}/full", f"-0.1:0.1:{step}") for _ in range(2))
-    map_rss = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
+    parts = set(args.parts)
+    if "process" in parts:
+        # whole-process time of the map command first (a fresh process each; before this one grows)
+        with tempfile.TemporaryDirectory() as tmp:
+            one = min(map_process(f"{tmp}/one", "0:0:0.01") for _ in range(2))
+            full = min(map_process(f"{tmp}/full", f"-0.1:0.1:{step}") for _ in range(2))
+        map_rss = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
 
-    rows = []
-    with Clock() as c:
-        f_a = opensees(model, poses, **COMPETENT)
-    rows.append(("(a)  OpenSeesPy build + eigen, as a user would (Penalty, 6+2 modes, nodal mass)", n, c.per(n)))
-    a_ms = c.per(n)
-    with Clock() as c:
-        f_a0 = opensees(model, subset)
-    rows.append((f"(a0) OpenSeesPy, fe_reference defaults ({len(subset)} poses)", len(subset), c.per(len(subset))))
-    with Clock() as c:
-        f_b = exact(model, poses, "sparse")
-    rows.append(("(b)  srrr-pin exact: set_pose + assemble + shift-invert", n, c.per(n)))
-    with Clock() as c:
-        f_bd = exact(model, subset, "dense")
-    rows.append((f"(b') srrr-pin exact, dense LAPACK ({len(subset)} poses)", len(subset), c.per(len(subset))))
-    with Clock() as c:
-        wmap = compute_map(model, "paper1", parse_range(f"-0.1:0.1:{step}"), None, 0.35)
-    f_c = wmap.freq_hz.reshape(n, -1)
-    rows.append(("(c)  srrr-pin fast path (srrr-pin map: condensation, IK, solution)", n, c.per(n)))
-    tracemalloc.start()
-    compute_map(model, "paper1", parse_range(f"-0.1:0.1:{step}"), None, 0.35)
-    traced = tracemalloc.get_traced_memory()[1] / 2**20
-    tracemalloc.stop()
-
-    print(f"\n{'':86s}{'wall ms':>9s}{'CPU ms':>9s}{'(a)/x wall':>12s}{'(a)/x CPU':>11s}")
-    for label, _, (wall, cpu) in rows:
-        print(f"{label:86s}{wall:9.2f}{cpu:9.2f}{a_ms[0] / wall:11.1f}x{a_ms[1] / cpu:10.1f}x")
-    print(f"fast path vs exact sparse: {rows[2][2][0] / rows[-1][2][0]:.1f}x wall, "
-          f"{rows[2][2][1] / rows[-1][2][1]:.1f}x CPU")
-
-    print("\naccuracy, largest |f / f_ref - 1| over f1-f6 of every pose")
-    print(f"  (c) fast vs (b) exact:         {dev(f_c, f_b):.2e}")
-    print(f"  (c) fast vs (a) OpenSeesPy:    {dev(f_c, f_a):.2e}")
-    print(f"  (b) exact vs (a) OpenSeesPy:   {dev(f_b, f_a):.2e}")
-    print(f"  (b) exact vs (a0) fe_reference: {dev(f_b[::args.subset], f_a0):.2e}")
-    print(f"  (b) sparse vs (b') dense:      {dev(f_b[::args.subset], f_bd):.2e}")
-    centre = n // 2
-    print(f"  paper1 centre f6/f5 - 1: exact {f_b[centre, 5] / f_b[centre, 4] - 1:.1e}, "
-          f"fast {f_c[centre, 5] / f_c[centre, 4] - 1:.1e}")
-    p2 = grid("paper2", step)
-    f_b2 = exact(model, p2, "sparse")
-    f_c2 = compute_map(model, "paper2", parse_range(f"-0.1:0.1:{step}"), None, DEFAULT_Z["paper2"]).freq_hz
-    f_c2 = f_c2.reshape(len(p2), -1)
-    print(f"  paper2 grid, (c) fast vs (b) exact: {dev(f_c2, f_b2):.2e}; centre f2/f1 - 1: exact "
-          f"{f_b2[centre, 1] / f_b2[centre, 0] - 1:.1e}, fast {f_c2[centre, 1] / f_c2[centre, 0] - 1:.1e}")
-
-    print("\nmemory")
-    print(f"  peak RSS of the srrr-pin map process ({n} poses): {map_rss:.0f} MB")
-    print(f"  peak traced allocations of the fast map in this process: {traced:.1f} MB")
-    print("\nwhole process, srrr-pin map --pose paper1 (a fresh python each, pictures included)")
-    print(f"  {n} poses: {full:.2f} s; 1 pose: {one:.2f} s; (full - one) / {n - 1} = "
-          f"{1e3 * (full - one) / (n - 1):.2f} ms/pose ({a_ms[0] / (1e3 * (full - one) / (n - 1)):.1f}x (a) wall)")
-
-    print("\nwhy fe_reference's default is slow (OpenSeesPy, " f"{len(subset)} poses)")
-    base = None
-    for label, options in BREAKDOWN:
+    if "core" in parts:
+        rows = []
         with Clock() as c:
-            f = opensees(model, subset, **options)
-        wall = c.per(len(subset))[0]
-        base = base or wall
-        print(f"  {label:66s}{wall:9.2f} ms/pose {base / wall:6.1f}x   dev vs exact {dev(f, f_b[::args.subset]):.1e}")
+            f_a = opensees(model, poses, **COMPETENT)
+        rows.append(("(a)  OpenSeesPy build + eigen, as a user would (Penalty, 6+2 modes, nodal mass)", n, c.per(n)))
+        a_ms = c.per(n)
+        with Clock() as c:
+            f_a0 = opensees(model, subset)
+        rows.append((f"(a0) OpenSeesPy, fe_reference defaults ({len(subset)} poses)", len(subset), c.per(len(subset))))
+        with Clock() as c:
+            f_b = exact(model, poses, "sparse")
+        rows.append(("(b)  srrr-pin exact: set_pose + assemble + shift-invert", n, c.per(n)))
+        with Clock() as c:
+            f_bd = exact(model, subset, "dense")
+        rows.append((f"(b') srrr-pin exact, dense LAPACK ({len(subset)} poses)", len(subset), c.per(len(subset))))
+        with Clock() as c:
+            wmap = compute_map(model, "paper1", parse_range(f"-0.1:0.1:{step}"), None, 0.35)
+        f_c = wmap.freq_hz.reshape(n, -1)
+        rows.append(("(c)  srrr-pin fast path (srrr-pin map: condensation, IK, solution)", n, c.per(n)))
+        tracemalloc.start()
+        compute_map(model, "paper1", parse_range(f"-0.1:0.1:{step}"), None, 0.35)
+        traced = tracemalloc.get_traced_memory()[1] / 2**20
+        tracemalloc.stop()
 
-    from srrr_pin.studies.sweep import run_sweep
+        print(f"\n{'':86s}{'wall ms':>9s}{'CPU ms':>9s}{'(a)/x wall':>12s}{'(a)/x CPU':>11s}")
+        for label, _, (wall, cpu) in rows:
+            print(f"{label:86s}{wall:9.2f}{cpu:9.2f}{a_ms[0] / wall:11.1f}x{a_ms[1] / cpu:10.1f}x")
+        print(f"fast path vs exact sparse: {rows[2][2][0] / rows[-1][2][0]:.1f}x wall, "
+              f"{rows[2][2][1] / rows[-1][2][1]:.1f}x CPU")
 
-    spec = sweep_spec(2 if args.quick else args.designs)
-    serial = run_sweep(spec, "serial")
-    t0 = time.perf_counter()
-    parallel = run_sweep(spec, workers=2)
-    total = time.perf_counter() - t0
-    same = all(np.array_equal(a["freq_hz"], b["freq_hz"]) for a, b in zip(serial.results, parallel.results))
-    control = parallel_control()
-    print(f"\nDask sweep: {len(serial.designs)} designs (rod diameters) x {n} poses, fast path")
-    print(f"  serial {serial.seconds:.2f} s; LocalCluster of 2 worker processes {parallel.seconds:.2f} s "
-          f"(+ {total - parallel.seconds:.2f} s to start it, import on the workers and stop it): speed-up "
-          f"{serial.seconds / parallel.seconds:.2f}x ({serial.seconds / total:.2f}x with the start); "
-          f"results identical: {same}")
-    print(f"  control: two plain Python processes run {control:.2f}x faster than one after the other on this "
-          f"machine right now (load average {', '.join(f'{v:.1f}' for v in os.getloadavg())})")
+        print("\naccuracy, largest |f / f_ref - 1| over f1-f6 of every pose")
+        print(f"  (c) fast vs (b) exact:         {dev(f_c, f_b):.2e}")
+        print(f"  (c) fast vs (a) OpenSeesPy:    {dev(f_c, f_a):.2e}")
+        print(f"  (b) exact vs (a) OpenSeesPy:   {dev(f_b, f_a):.2e}")
+        print(f"  (b) exact vs (a0) fe_reference: {dev(f_b[::args.subset], f_a0):.2e}")
+        print(f"  (b) sparse vs (b') dense:      {dev(f_b[::args.subset], f_bd):.2e}")
+        centre = n // 2
+        print(f"  paper1 centre f6/f5 - 1: exact {f_b[centre, 5] / f_b[centre, 4] - 1:.1e}, "
+              f"fast {f_c[centre, 5] / f_c[centre, 4] - 1:.1e}")
+        p2 = grid("paper2", step)
+        f_b2 = exact(model, p2, "sparse")
+        f_c2 = compute_map(model, "paper2", parse_range(f"-0.1:0.1:{step}"), None, DEFAULT_Z["paper2"]).freq_hz
+        f_c2 = f_c2.reshape(len(p2), -1)
+        print(f"  paper2 grid, (c) fast vs (b) exact: {dev(f_c2, f_b2):.2e}; centre f2/f1 - 1: exact "
+              f"{f_b2[centre, 1] / f_b2[centre, 0] - 1:.1e}, fast {f_c2[centre, 1] / f_c2[centre, 0] - 1:.1e}")
+
+    else:  # what the other parts compare with: (a) and the exact solution on the subset
+        with Clock() as c:
+            opensees(model, subset, **COMPETENT)
+        a_ms = c.per(len(subset))
+        f_b = np.full((n, 6), np.nan)
+        f_b[::args.subset] = exact(model, subset, "sparse")
+    if "process" in parts:
+        print("\nmemory")
+        print(f"  peak RSS of the srrr-pin map process ({n} poses): {map_rss:.0f} MB")
+        print("\nwhole process, srrr-pin map --pose paper1 (a fresh python each, pictures included)")
+        print(f"  {n} poses: {full:.2f} s; 1 pose: {one:.2f} s; (full - one) / {n - 1} = "
+              f"{1e3 * (full - one) / (n - 1):.2f} ms/pose ({a_ms[0] / (1e3 * (full - one) / (n - 1)):.1f}x (a) wall)")
+
+    if "core" in parts:
+        print(f"  peak traced allocations of the fast map in this process: {traced:.1f} MB")
+    if "breakdown" in parts:
+        print("\nwhy fe_reference's default is slow (OpenSeesPy, " f"{len(subset)} poses)")
+        base = None
+        for label, options in BREAKDOWN:
+            with Clock() as c:
+                f = opensees(model, subset, **options)
+            wall = c.per(len(subset))[0]
+            base = base or wall
+            print(f"  {label:66s}{wall:9.2f} ms/pose {base / wall:6.1f}x   "
+                  f"dev vs exact {dev(f, f_b[::args.subset]):.1e}")
+
+    if "sweep" in parts:
+        from srrr_pin.studies.sweep import run_sweep
+
+        spec = sweep_spec(2 if args.quick else args.designs)
+        serial = run_sweep(spec, "serial")
+        t0 = time.perf_counter()
+        parallel = run_sweep(spec, workers=2)
+        total = time.perf_counter() - t0
+        same = all(np.array_equal(a["freq_hz"], b["freq_hz"]) for a, b in zip(serial.results, parallel.results))
+        control = parallel_control()
+        print(f"\nDask sweep: {len(serial.designs)} designs (rod diameters) x {n} poses, fast path")
+        print(f"  serial {serial.seconds:.2f} s; LocalCluster of 2 worker processes {parallel.seconds:.2f} s "
+              f"(+ {total - parallel.seconds:.2f} s to start it, import on the workers and stop it): speed-up "
+              f"{serial.seconds / parallel.seconds:.2f}x ({serial.seconds / total:.2f}x with the start); "
+              f"results identical: {same}")
+        print(f"  control: two plain Python processes run {control:.2f}x faster than one after the other on this "
+              f"machine right now (load average {', '.join(f'{v:.1f}' for v in os.getloadavg())})")
+    if "hybrid" in parts:
+        hybrid(poses, step)
     print(f"\npeak RSS of this benchmark process: {resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.0f} MB")
 
 

@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..core.assembly import assemble, assemble_difference
+from ..core.assembly import assemble, assemble_differences
 from ..core.interpolation import sensor_matrix
 from ..core.modal import frequencies_hz, margin_for, solve_eigen
 from ..core.model import build_model, set_pose
@@ -254,26 +254,29 @@ class Evaluator:
         return _lru_get(self._points, _key(x), _Point, POINT_CACHE)
 
     def matrices(self, x, name):
-        w = self.poses[name]
+        """K, M (dense) of pose ``name`` at ``x``: the reference's plus their exact difference."""
+        return self.matrices_many(x, [name])[0]
+
+    def matrices_many(self, x, names) -> list:
+        """:meth:`matrices` of several poses, their differences assembled as one batch."""
         model = self.model(x)
+        works = [self.poses[n] for n in names]
         if model is self.model_ref or model.effects == self.model_ref.effects:
-            return w.K0, w.M0
-        dK, dM = assemble_difference(self.model_ref, model, w.data, dense=True)
-        return w.K0 + dK, w.M0 + dM
+            return [(w.K0, w.M0) for w in works]
+        D = assemble_differences(self.model_ref, model, [w.data for w in works])
+        return [(w.K0 + d[0], w.M0 + d[1]) for w, d in zip(works, D)]
 
     def modal(self, x, names=None) -> dict:
         """Full eigen solutions at ``x`` for poses ``names`` (default: all), solved once per point and pose."""
         point = self._point(x)
-        out = {}
-        for name in names or self.poses:
-            st = point.states.get(name)
-            if st is None:
-                w = self.poses[name]
-                lam, Phi = solve_eigen(*self.matrices(x, name), solver="dense")
+        names = list(names or self.poses)
+        missing = [n for n in names if n not in point.states]
+        if missing:
+            for name, (K, M) in zip(missing, self.matrices_many(x, missing)):
+                lam, Phi = solve_eigen(K, M, solver="dense")
                 lam = np.clip(lam, 0.0, None)
-                st = point.states[name] = ModalState(lam, Phi, frequencies_hz(lam), w.S @ Phi)
-            out[name] = st
-        return out
+                point.states[name] = ModalState(lam, Phi, frequencies_hz(lam), self.poses[name].S @ Phi)
+        return {name: point.states[name] for name in names}
 
     def pair(self, x, names=None) -> dict:
         """Pairing of the measured modes of poses ``names`` (default: all) at ``x`` (kept with the point)."""
@@ -315,16 +318,21 @@ class Evaluator:
 
     def derivative_matrices(self, x, name, fd_step: float):
         """dK/dz_i, dM/dz_i at ``x`` for pose ``name`` (finite differences of the changed terms)."""
+        return self.derivative_matrices_many(x, [name], fd_step)[name]
+
+    def derivative_matrices_many(self, x, names, fd_step: float) -> dict:
+        """:meth:`derivative_matrices` of several poses: pose -> [(dK_i, dM_i), ...], one batch per parameter."""
         z = self.spec.to_z(x)
         model = self.model(x)
-        w = self.poses[name]
-        out = []
+        datas = [self.poses[n].data for n in names]
+        out = {n: [] for n in names}
         for i, p in enumerate(self.spec.params):
             h = fd_step if p.log else fd_step * 0.1
             zp = z.copy()
             zp[i] += h
-            dK, dM = assemble_difference(model, self.model(self.spec.to_x(zp)), w.data, dense=True)
-            out.append((dK / h, dM / h))
+            D = assemble_differences(model, self.model(self.spec.to_x(zp)), datas)
+            for n, d in zip(names, D):
+                out[n].append((d[0] / h, d[1] / h))
         return out
 
     def jacobian(self, z, weights: Weights, pairing=None, names=None, fd_step: float = 1e-6) -> np.ndarray:
@@ -336,14 +344,14 @@ class Evaluator:
         # each pose's unweighted rows depend on that pose's pairing alone, not on the weights: kept with the
         # point for the next fit stage, the fit's uncertainties and its cross-validation, which come back to it
         cache = self._point(x).jacobian
+        missing = [n for n in names if (n, pairing[n], fd_step) not in cache]
+        if missing:
+            derivatives = self.derivative_matrices_many(x, missing, fd_step)
+            for name in missing:
+                cache[(name, pairing[name], fd_step)] = self._jacobian_part(x, name, pairing[name], derivatives[name])
         rows = []
         for name in names:
-            key = (name, pairing[name], fd_step)
-            part = cache.get(key)
-            if part is None:
-                part = cache[key] = self._jacobian_part(x, name, pairing[name],
-                                                        self.derivative_matrices(x, name, fd_step))
-            rows.extend(self._weighted(x, name, pairing[name], part, weights))
+            rows.extend(self._weighted(x, name, pairing[name], cache[(name, pairing[name], fd_step)], weights))
         return np.vstack(rows) if rows else np.zeros((0, 0))
 
     def jacobian_from(self, x, weights: Weights, pairing, derivatives: dict, names) -> np.ndarray:

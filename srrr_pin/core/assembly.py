@@ -465,6 +465,50 @@ def assemble_difference(model_a, model_b, data, dense: bool = False):
     -------
     dK, dM : scipy.sparse.csc_matrix or ndarray (``dense=True``), shape (n, n)
     """
+    index = {"K": 0, "M": 1}
+    terms = difference_terms(model_a, model_b, data)
+    dK, dM = assemble_many([(index[m], c, g) for m, c, g in terms], model_a.layout.n, 2, dense)
+    return dK, dM
+
+
+def assemble_differences(model_a, model_b, datas) -> np.ndarray:
+    """:func:`assemble_difference` (dense) at the poses of several ``datas`` of ``model_a`` at once.
+
+    The terms of every pose are stacked along a pose axis and summed in one
+    :func:`assemble_many` call: each pose's matrices are those :func:`assemble_difference`
+    gives, bit for bit (the same products and sums, per pose), at a fraction of the
+    per-call overhead.
+
+    Returns
+    -------
+    ndarray, shape (P, 2, n, n)
+        ``dK`` and ``dM`` of each pose.
+    """
+    n = model_a.layout.n
+    per_pose = [difference_terms(model_a, model_b, d) for d in datas]
+    index = {"K": 0, "M": 1}
+    stacked = []
+    for parts in zip(*per_pose):
+        maps = [as_local_map(g) for _, _, g in parts]
+        if len({m for m, _, _ in parts}) > 1 or any(not np.array_equal(g.cols, maps[0].cols) for g in maps):
+            stacked = None  # terms that differ in structure between poses: one pose at a time
+            break
+        C = np.stack([np.asarray(c, dtype=float) for _, c, _ in parts])
+        stacked.append((index[parts[0][0]], C, LocalMap(maps[0].cols, np.stack([g.values for g in maps]), n)))
+    if stacked is None or len({len(t) for t in per_pose}) > 1:
+        return np.array([assemble_many([(index[m], c, g) for m, c, g in t], n, 2, True) for t in per_pose])
+    return assemble_many(stacked, n, 2, True, poses=len(datas))
+
+
+def difference_terms(model_a, model_b, data) -> list:
+    """The terms ``(matrix, C, Gamma)`` of ``K_b - K_a``, ``M_b - M_a`` at the pose in ``data``
+    (:func:`assemble_difference`).
+
+    Raises
+    ------
+    ValueError
+        Models with another coordinate layout, another arm or other parameters.
+    """
     if model_a.gamma_key != model_b.gamma_key:
         raise ValueError("assemble_difference needs two models with the same coordinate layout")
     arm_a, arm_b = getattr(model_a, "arm", None), getattr(model_b, "arm", None)
@@ -499,6 +543,4 @@ def assemble_difference(model_a, model_b, data, dense: bool = False):
         dk = arm_b.stiffness - arm_a.stiffness
         if np.any(dk != 0.0):
             terms.append(("K", np.diag(dk), selection(layout, layout.arm, len(dk))))
-    index = {"K": 0, "M": 1}
-    dK, dM = assemble_many([(index[m], c, g) for m, c, g in terms], layout.n, 2, dense)
-    return dK, dM
+    return terms

@@ -3,7 +3,7 @@
 Prints calibration's cost as a ratio measured in ONE run: the wall time of
 ``calibrate`` (all families, as ``srrr-pin calibrate`` runs it) divided by the
 time of one OpenSeesPy pose solution (build + eigen, t = 10, built as a user would
-for speed: bench/run.py's (a)) timed in the same process just before and just
+for speed: bench/run.py's (a), on poses of its grid) timed in the same process just before and just
 after, so that both see the same machine load: "equivalent OpenSeesPy pose
 solutions" (goal: 2,000 or fewer).  The CPU time (this process and its worker
 processes) over the OpenSees pose's CPU time is printed too: it does not depend on
@@ -35,6 +35,7 @@ from srrr_pin import JointCompliance, build_model, named_pose, set_pose  # noqa:
 from srrr_pin.calibration import calibrate, selected_effects_json  # noqa: E402
 from srrr_pin.references.opensees import reference_modes  # noqa: E402
 from srrr_pin.references.synthetic import synthesize, workspace_poses  # noqa: E402
+from srrr_pin.studies.workspace import DEFAULT_Z, grid_poses, parse_range  # noqa: E402
 
 TRUTH = JointCompliance("B", 8.0e4)
 EXAMPLE_LAB = Path(__file__).resolve().parents[1] / "srrr_pin" / "data" / "example_lab" / "train"
@@ -80,13 +81,14 @@ def main():
         from srrr_pin.io.measured import read_measured
 
         data = read_measured(EXAMPLE_LAB)
-        poses = list(data.poses)
         what = f"example lab {EXAMPLE_LAB.relative_to(EXAMPLE_LAB.parents[3])}"
     print(f"machine: {platform.machine()}, {os.cpu_count()} cores, load average "
           f"{', '.join(f'{v:.1f}' for v in os.getloadavg())}; data: {what}, {len(data.poses)} poses, "
           f"{data.n_frequencies} frequencies")
-    reference = [p for p in poses if not getattr(p, "arm_q_deg", None)] or [named_pose("paper1")]
-    reference = (reference * args.opensees_poses)[:args.opensees_poses]
+    # the poses of bench/run.py's grid (its nodal platform mass needs an unrotated platform)
+    xs = parse_range("-0.1:0.1:0.01")
+    reference = grid_poses(named_pose("paper1"), xs, xs, DEFAULT_Z["paper1"])[::max(1, 441 // args.opensees_poses)]
+    reference = reference[:args.opensees_poses]
     before = opensees_pose(reference)
     results = {}
     for w in args.workers:

@@ -28,7 +28,7 @@ from srrr_pin import (
     named_pose,
     set_pose,
 )
-from srrr_pin.core.assembly import assemble_difference
+from srrr_pin.core.assembly import assemble_difference, assemble_differences
 from srrr_pin.core.parameters import LIMBS
 
 T = 2  # elements per rod: 138 coordinates, small enough to compare dense matrices
@@ -108,6 +108,25 @@ def test_difference_equals_difference_of_full_assemblies(pair, pose, form):
     assert max(np.linalg.norm(Kb - Ka) / scale_K, np.linalg.norm(Mb - Ma) / scale_M) > 1e-6
     # exactly symmetric, as every assembled matrix
     assert np.array_equal(dense(dK), dense(dK).T) and np.array_equal(dense(dM), dense(dM).T)
+
+
+@pytest.mark.parametrize("pair", list(PAIRS))
+def test_batch_of_poses_is_each_pose_bit_for_bit(pair):
+    """assemble_differences: the three poses as one batch give each pose's dense difference exactly
+    (calibration relies on it: its results must not change by a bit)."""
+    effects_a, effects_b = PAIRS[pair]
+    model_a = build_model(effects=effects_a, elements_per_rod=T)
+    model_b = build_model(effects=effects_b, elements_per_rod=T)
+    datas = []
+    for pose in POSES.values():
+        datas.append(model_a.createData())
+        set_pose(model_a, datas[-1], pose)
+    D = assemble_differences(model_a, model_b, datas)
+    assert D.shape == (len(POSES), 2, model_a.layout.n, model_a.layout.n)
+    for data, (dK, dM) in zip(datas, D):
+        K1, M1 = assemble_difference(model_a, model_b, data, dense=True)
+        assert np.array_equal(dK, K1) and np.array_equal(dM, M1)
+        assert np.abs(dK).max() + np.abs(dM).max() > 0.0
 
 
 @pytest.mark.parametrize("form", ["sparse", "dense"])

@@ -12,8 +12,9 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from test_hybrid_reference import K_SOFT, P1, P2, TILT, TILT2, Q  # the rigid-platform cases' poses, q, springs
 
-from srrr_pin import JointCompliance, Payload, Pose, build_model, compute_modes, named_pose, set_pose
+from srrr_pin import JointCompliance, Payload, build_model, compute_modes, set_pose
 from srrr_pin.arm import ArmSpec, load_arm
 from srrr_pin.core.effects import PlatformCompliance
 from srrr_pin.core.plate import MOUNT_PATCH, plate_mesh
@@ -21,12 +22,6 @@ from srrr_pin.errors import ImplausibleInertiaWarning, ModelFileError
 from srrr_pin.references import opensees_hybrid
 from srrr_pin.references.opensees import reference_modes
 from srrr_pin.references.opensees_hybrid import hybrid_arm_of, reference_hybrid_modes
-
-P1, P2 = named_pose("paper1"), named_pose("paper2")
-TILT = Pose("p1_tilt", (0.03, -0.02, 0.38), (4.0, -3.0, 7.0), P1.feet)
-TILT2 = Pose("p2_tilt", (-0.02, 0.01, 0.41), (-5.0, 6.0, -10.0), P2.feet)
-Q = (30.0, -60.0, 110.0, -120.0, -80.0, 45.0)
-K_SOFT = (8.0e4, 9.0e4, 4.0e4, 1.0e4, 8.0e3, 6.0e3)
 
 #: name -> (robot, pose, q_deg, mount, stiffness, D (N m), other effects)
 CASES = {

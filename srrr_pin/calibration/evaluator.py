@@ -18,6 +18,7 @@ import numpy as np
 
 from ..core.assembly import assemble, assemble_differences
 from ..core.interpolation import sensor_matrix
+from ..core.kinematics import stack_geometries
 from ..core.modal import frequencies_hz, margin_for, solve_eigen
 from ..core.model import build_model, set_pose
 from ..core.parameters import Parameters
@@ -232,6 +233,7 @@ class Evaluator:
         # reused, not recomputed, so results are those of computing everything afresh
         self._models: OrderedDict = OrderedDict()
         self._points: OrderedDict = OrderedDict()
+        self._geometries: dict = {}
         self.model_ref = self.model(self.x_ref)
         self.poses = {}
         for pose in measured.poses:
@@ -263,8 +265,15 @@ class Evaluator:
         works = [self.poses[n] for n in names]
         if model is self.model_ref or model.effects == self.model_ref.effects:
             return [(w.K0, w.M0) for w in works]
-        D = assemble_differences(self.model_ref, model, [w.data for w in works])
+        D = assemble_differences(self.model_ref, model, [w.data for w in works], self._geometry(names))
         return [(w.K0 + d[0], w.M0 + d[1]) for w, d in zip(works, D)]
+
+    def _geometry(self, names):
+        """The geometries of poses ``names`` stacked (:func:`~srrr_pin.core.kinematics.stack_geometries`)."""
+        key = tuple(names)
+        if key not in self._geometries:  # a few keys: all poses, the folds, single poses
+            self._geometries[key] = stack_geometries(self.poses[n].data.geometry for n in key)
+        return self._geometries[key]
 
     def modal(self, x, names=None) -> dict:
         """Full eigen solutions at ``x`` for poses ``names`` (default: all), solved once per point and pose."""
@@ -325,12 +334,13 @@ class Evaluator:
         z = self.spec.to_z(x)
         model = self.model(x)
         datas = [self.poses[n].data for n in names]
+        geometry = self._geometry(names)
         out = {n: [] for n in names}
         for i, p in enumerate(self.spec.params):
             h = fd_step if p.log else fd_step * 0.1
             zp = z.copy()
             zp[i] += h
-            D = assemble_differences(model, self.model(self.spec.to_x(zp)), datas)
+            D = assemble_differences(model, self.model(self.spec.to_x(zp)), datas, geometry)
             for n, d in zip(names, D):
                 out[n].append((d[0] / h, d[1] / h))
         return out
@@ -373,22 +383,24 @@ class Evaluator:
         group_of = {k: g for g in pr.groups for k in g}
         idx = sorted(group_of)
         pos = {k: i for i, k in enumerate(idx)}
-        Phi_k = st.Phi[:, idx]
-        lam = st.lam
-        dlam = np.zeros((len(derivs), len(idx)))
-        dphi = np.zeros((len(derivs), st.Phi.shape[0], len(idx)))
-        for i, (dK, dM) in enumerate(derivs):
-            P = st.Phi.T @ (dK @ Phi_k)
-            Q = st.Phi.T @ (dM @ Phi_k)
-            for c, k in enumerate(idx):
-                F = P[:, c] - lam[k] * Q[:, c]
-                dlam[i, c] = F[k]
-                others = np.ones(lam.size, dtype=bool)
-                others[list(group_of[k])] = False
-                coef = np.zeros(lam.size)
-                coef[others] = F[others] / (lam[k] - lam[others])
-                coef[k] = -0.5 * Q[k, c]
-                dphi[i, :, c] = st.Phi @ coef
+        Phi, lam = st.Phi, st.lam
+        Phi_k = Phi[:, idx]
+        # all parameters at once: P[i] = Phi^T dK_i Phi_k, Q[i] = Phi^T dM_i Phi_k, shape (p, n, m)
+        P = Phi.T @ (np.stack([dK for dK, _ in derivs]) @ Phi_k)
+        Q = Phi.T @ (np.stack([dM for _, dM in derivs]) @ Phi_k)
+        lam_k = lam[idx]
+        F = P - lam_k * Q
+        cols = np.arange(len(idx))
+        dlam = F[:, idx, cols]
+        # modal expansion over every mode but the mode's own group (whose rotation does not change the
+        # compared subspace); the mode itself keeps the mass normalisation
+        gap = lam_k[None, :] - lam[:, None]  # (n, m)
+        outside = np.ones(gap.shape, dtype=bool)
+        for c, k in enumerate(idx):
+            outside[list(group_of[k]), c] = False
+        coef = np.divide(F, gap, out=np.zeros_like(F), where=outside)
+        coef[:, idx, cols] = -0.5 * Q[:, idx, cols]
+        dphi = Phi @ coef  # (p, n, m)
         df = dlam / (8 * np.pi**2 * np.maximum(st.f[idx], 1e-12))
         freq = np.array([df[:, pos[k]] / w.freq[j] for j, k in enumerate(pr.index)])
         for a in (freq, dphi):
@@ -413,11 +425,9 @@ class Evaluator:
                 Apinv = np.linalg.pinv(A)
                 I_P = np.eye(A.shape[0]) - A @ Apinv
                 a_psi, r_perp = Apinv @ psi, I_P @ psi
-                J = np.zeros((A.shape[0], part["n"]))
-                for i in range(part["n"]):
-                    dA = w.S[mask] @ dphi[i][:, [pos[k] for k in g]]
-                    # r = (I - P) psi, dP = (I - P) dA A+ + (A+)^T dA^T (I - P)
-                    J[:, i] = -(I_P @ (dA @ a_psi) + Apinv.T @ (dA.T @ r_perp))
+                dA = w.S[mask] @ dphi[:, :, [pos[k] for k in g]]  # (p, L, g), every parameter at once
+                # r = (I - P) psi, dP = (I - P) dA A+ + (A+)^T dA^T (I - P)
+                J = -(I_P @ (dA @ a_psi).T + Apinv.T @ (np.swapaxes(dA, 1, 2) @ r_perp).T)
                 J.setflags(write=False)
                 blocks.append(J)
             part["shapes"] = blocks

@@ -4,7 +4,7 @@ A t = :data:`SCREEN_ELEMENTS` model holds the current effects and every candidat
 site at a vanishing strength (:func:`~srrr_pin.calibration.candidates.weak_effects`),
 so all candidates share one set of coordinates; each candidate's strength is then
 scanned from weak to strong, K and M updated by
-:func:`~srrr_pin.core.assembly.assemble_difference`, the modes re-paired at every
+:func:`~srrr_pin.core.assembly.assemble_differences`, the modes re-paired at every
 point and scored by the weighted residual (:func:`~srrr_pin.calibration.evaluator.pose_residual`).
 """
 
@@ -13,8 +13,9 @@ from __future__ import annotations
 import numpy as np
 from threadpoolctl import threadpool_limits
 
-from ..core.assembly import assemble, assemble_difference
+from ..core.assembly import assemble, assemble_differences
 from ..core.interpolation import sensor_matrix
+from ..core.kinematics import stack_geometries
 from ..core.modal import frequencies_hz, solve_eigen
 from ..core.model import set_pose
 from ..correlation.pairing import pair_modes
@@ -71,13 +72,18 @@ def screen_chunk(measured, current, library, parameters, families, base_model=NO
                        base=base_model)
         sigma_f, sigma_s = current.sigma_f, current.sigma_s
 
+        works = list(ev.poses.values())
+        geometry = stack_geometries(w.data.geometry for w in works)
+
         def cost(effects) -> float:
             model = base_model.build(parameters, effects, SCREEN_ELEMENTS)
             same = model.gamma_key == ev.model_ref.gamma_key
+            if same:  # the poses' differences as one batch
+                D = assemble_differences(ev.model_ref, model, [w.data for w in works], geometry)
             total = 0.0
-            for w in ev.poses.values():
+            for i, w in enumerate(works):
                 if same:
-                    dK, dM = assemble_difference(ev.model_ref, model, w.data, dense=True)
+                    dK, dM = D[i]
                     lam, Phi = solve_eigen(w.K0 + dK, w.M0 + dM, w.n_model, "dense")
                     S = w.S
                 else:  # a candidate with coordinates of its own (the elastic platform): assembled whole

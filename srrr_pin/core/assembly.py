@@ -472,13 +472,15 @@ def assemble_difference(model_a, model_b, data, dense: bool = False):
     return dK, dM
 
 
-def assemble_differences(model_a, model_b, datas) -> np.ndarray:
+def assemble_differences(model_a, model_b, datas, geometry=None) -> np.ndarray:
     """:func:`assemble_difference` (dense) at the poses of several ``datas`` of ``model_a`` at once.
 
-    The terms of every pose are stacked along a pose axis and summed in one
-    :func:`assemble_many` call: each pose's matrices are those :func:`assemble_difference`
-    gives, bit for bit (the same products and sums, per pose), at a fraction of the
-    per-call overhead.
+    The terms of every pose are summed in one :func:`assemble_many` call over a pose
+    axis: each pose's matrices are those :func:`assemble_difference` gives (the same
+    products and sums, per pose), at a fraction of the per-call overhead.  With
+    ``geometry``, the ``datas``' geometries stacked in their order
+    (:func:`~srrr_pin.core.kinematics.stack_geometries`), the terms are built once for
+    the whole batch (:func:`batch_difference_terms`) instead of once per pose.
 
     Returns
     -------
@@ -486,8 +488,14 @@ def assemble_differences(model_a, model_b, datas) -> np.ndarray:
         ``dK`` and ``dM`` of each pose.
     """
     n = model_a.layout.n
-    per_pose = [difference_terms(model_a, model_b, d) for d in datas]
     index = {"K": 0, "M": 1}
+    if geometry is not None and getattr(model_a, "arm", None) is None and getattr(model_b, "arm", None) is None:
+        terms = batch_difference_terms(model_a, model_b, datas, geometry)
+        if terms is not None:
+            if not terms:
+                return np.zeros((len(datas), 2, n, n))
+            return assemble_many([(index[m], c, g) for m, c, g in terms], n, 2, True, poses=len(datas))
+    per_pose = [difference_terms(model_a, model_b, d) for d in datas]
     stacked = []
     for parts in zip(*per_pose):
         maps = [as_local_map(g) for _, _, g in parts]
@@ -501,15 +509,32 @@ def assemble_differences(model_a, model_b, datas) -> np.ndarray:
     return assemble_many(stacked, n, 2, True, poses=len(datas))
 
 
-def difference_terms(model_a, model_b, data) -> list:
-    """The terms ``(matrix, C, Gamma)`` of ``K_b - K_a``, ``M_b - M_a`` at the pose in ``data``
-    (:func:`assemble_difference`).
+def batch_difference_terms(model_a, model_b, datas, geometry) -> list | None:
+    """:func:`difference_terms` of a batch of poses, without an arm: maps with a leading pose axis where
+    they depend on the pose.
 
-    Raises
-    ------
-    ValueError
-        Models with another coordinate layout, another arm or other parameters.
+    ``geometry`` is the ``datas``' geometries stacked.  None where the rods' maps differ in
+    structure between the poses (the caller then goes pose by pose).
     """
+    _check_differenceable(model_a, model_b)
+    layout = model_a.layout
+    terms = []
+    changed = [key for key in ROD_ORDER if model_a.rods[key] is not model_b.rods[key]]
+    if changed:
+        per_pose = [rod_maps(model_a, d) for d in datas]
+        for key in changed:
+            maps = [m[key] for m in per_pose]
+            if any(not np.array_equal(g.cols, maps[0].cols) for g in maps):
+                return None
+            gamma = LocalMap(maps[0].cols, np.stack([g.values for g in maps]), layout.n)
+            ra, rb = model_a.rods[key], model_b.rods[key]
+            terms.append(("K", rb.K_local - ra.K_local, gamma))
+            terms.append(("M", rb.M_local - ra.M_local, gamma))
+    return terms + _effect_differences(model_a, model_b, layout, geometry, None)
+
+
+def _check_differenceable(model_a, model_b) -> None:
+    """Refuse two models whose difference is not a sum of their differing terms."""
     if model_a.gamma_key != model_b.gamma_key:
         raise ValueError("assemble_difference needs two models with the same coordinate layout")
     arm_a, arm_b = getattr(model_a, "arm", None), getattr(model_b, "arm", None)
@@ -519,18 +544,13 @@ def difference_terms(model_a, model_b, data) -> list:
         # the platform's given mass matrix is not differenced: other parameters need a full assembly
         raise ValueError("assemble_difference needs two models with the same parameters (only effects, "
                          "rods and the mass kind may differ)")
-    layout, geometry = model_a.layout, data.geometry
+
+
+def _effect_differences(model_a, model_b, layout, geometry, arm) -> list:
+    """The terms of the effects of one model and not of the other: ``model_b``'s added, ``model_a``'s taken off."""
     terms = []
-    changed = [key for key in ROD_ORDER if model_a.rods[key] is not model_b.rods[key]]
-    if changed:
-        maps = rod_maps(model_a, data)
-        for key in changed:
-            ra, rb = model_a.rods[key], model_b.rods[key]
-            terms.append(("K", rb.K_local - ra.K_local, maps[key]))
-            terms.append(("M", rb.M_local - ra.M_local, maps[key]))
     # effects compared as multisets: two equal records (two equal payloads) count twice
     only_b = Counter(model_b.effects) - Counter(model_a.effects)
-    arm = None if arm_a is None else arm_a.at_pose(getattr(data, "pose", None))  # carries point masses on its links
     only_a = Counter(model_a.effects) - Counter(model_b.effects)
     for effect in model_b.effects:
         if only_b[effect] > 0:
@@ -541,6 +561,31 @@ def difference_terms(model_a, model_b, data) -> list:
             only_a[effect] -= 1
             terms.extend((m, -np.asarray(c), g) for m, c, g in effect_terms(effect, layout, geometry,
                                                                                  model_a.parameters, arm))
+    return terms
+
+
+def difference_terms(model_a, model_b, data) -> list:
+    """The terms ``(matrix, C, Gamma)`` of ``K_b - K_a``, ``M_b - M_a`` at the pose in ``data``
+    (:func:`assemble_difference`).
+
+    Raises
+    ------
+    ValueError
+        Models with another coordinate layout, another arm or other parameters.
+    """
+    _check_differenceable(model_a, model_b)
+    arm_a, arm_b = getattr(model_a, "arm", None), getattr(model_b, "arm", None)
+    layout, geometry = model_a.layout, data.geometry
+    terms = []
+    changed = [key for key in ROD_ORDER if model_a.rods[key] is not model_b.rods[key]]
+    if changed:
+        maps = rod_maps(model_a, data)
+        for key in changed:
+            ra, rb = model_a.rods[key], model_b.rods[key]
+            terms.append(("K", rb.K_local - ra.K_local, maps[key]))
+            terms.append(("M", rb.M_local - ra.M_local, maps[key]))
+    arm = None if arm_a is None else arm_a.at_pose(getattr(data, "pose", None))  # carries point masses on its links
+    terms += _effect_differences(model_a, model_b, layout, geometry, arm)
     if arm_a is not None and arm_a is not arm_b:  # the same arm, its joint springs may differ (arm_joint_compliance)
         dk = arm_b.stiffness - arm_a.stiffness
         if np.any(dk != 0.0):

@@ -29,6 +29,7 @@ from srrr_pin import (
     set_pose,
 )
 from srrr_pin.core.assembly import assemble_difference, assemble_differences
+from srrr_pin.core.kinematics import stack_geometries
 from srrr_pin.core.parameters import LIMBS
 
 T = 2  # elements per rod: 138 coordinates, small enough to compare dense matrices
@@ -123,10 +124,17 @@ def test_batch_of_poses_is_each_pose_bit_for_bit(pair):
         set_pose(model_a, datas[-1], pose)
     D = assemble_differences(model_a, model_b, datas)
     assert D.shape == (len(POSES), 2, model_a.layout.n, model_a.layout.n)
-    for data, (dK, dM) in zip(datas, D):
+    # the terms built once for the stacked geometries (what calibration's evaluator does)
+    D_stacked = assemble_differences(model_a, model_b, datas, stack_geometries(d.geometry for d in datas))
+    assert D_stacked.shape == D.shape
+    for data, (dK, dM), (sK, sM) in zip(datas, D, D_stacked):
         K1, M1 = assemble_difference(model_a, model_b, data, dense=True)
         assert np.array_equal(dK, K1) and np.array_equal(dM, M1)
         assert np.abs(dK).max() + np.abs(dM).max() > 0.0
+        # the same terms, their pose-dependent maps computed for the batch: equal to round-off
+        assert np.abs(sK - K1).max() <= 1e-14 * np.abs(K1).max() + 1e-300
+        assert np.abs(sM - M1).max() <= 1e-14 * np.abs(M1).max() + 1e-300
+        assert np.array_equal(sK, sK.T) and np.array_equal(sM, sM.T)
 
 
 @pytest.mark.parametrize("form", ["sparse", "dense"])

@@ -1,0 +1,56 @@
+"""The evaluator's analytic Jacobian (eigenvalue and eigenvector derivatives) against finite differences.
+
+Calibration's least squares and its cross-validation step rely on
+``Evaluator.jacobian``: the frequency rows from ``phi^T (dK - lam dM) phi`` and the
+shape rows from the modal expansion of the eigenvector derivatives, all parameters
+at once.  Here it is compared with central differences of ``Evaluator.residual``
+itself (the pairing held), on specs of several families, on data with shapes,
+at the symmetric pose paper2 (repeated pairs: the groups) and at asymmetric ones.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from srrr_pin import build_model, named_pose
+from srrr_pin.calibration.candidates import Spec, candidate_library
+from srrr_pin.calibration.evaluator import Evaluator, Weights
+from srrr_pin.core.parameters import Parameters
+from srrr_pin.references.synthetic import synthesize, workspace_poses
+
+SPECS = {
+    "joints": ["joint_compliance A (all limbs)", "joint_mass B (all limbs)", "joint_mass C (all limbs)"],
+    "joints_one_limb": ["joint_compliance C (limb 3)", "joint_mass B (limb 2)"],
+    "rods_and_payload": ["material", "payload", "rod_stiffness limb 2 BC"],
+    "feet_and_sensors": ["foot_compliance (all limbs)", "point_mass at every sensor (sensor mass loading)"],
+}
+
+
+@pytest.fixture(scope="module")
+def measured():
+    poses = [named_pose("paper2")] + workspace_poses(named_pose("paper1"), 2, seed=4)
+    return synthesize(build_model(elements_per_rod=2), poses, n_modes=8, missing=0.0, seed=5)
+
+
+@pytest.mark.parametrize("name", list(SPECS))
+def test_jacobian_equals_central_differences_of_the_residual(measured, name):
+    by_name = {c.name: c for c in candidate_library(None, measured.sensors, None)}
+    spec = Spec(tuple(by_name[n] for n in SPECS[name]))
+    ev = Evaluator(measured, spec, Parameters(), 2)
+    z = spec.to_z(spec.x0()) + 0.3 * np.random.default_rng(1).uniform(-1, 1, len(spec.params))
+    lo, hi = spec.bounds_z()
+    z = np.clip(z, lo + 0.01, hi - 0.01)
+    weights = Weights(0.003, 0.03)
+    pairing = ev.pair(spec.to_x(z))
+    if "one_limb" not in name:  # a repeated pair at the symmetric pose, where no effect breaks the symmetry
+        assert any(len(g) == 2 for g in pairing["paper2"].groups)
+    J = ev.jacobian(z, weights, pairing, fd_step=1e-6)
+    h = 1e-4  # the eigen solutions carry round-off of ~1e-11: smaller steps see it
+    J_fd = np.column_stack([(ev.residual(z + h * e, weights, pairing) - ev.residual(z - h * e, weights, pairing))
+                            / (2 * h) for e in np.eye(len(z))])
+    assert J.shape == J_fd.shape and J.shape[0] > 100
+    scale = np.abs(J_fd).max(axis=0)
+    assert np.all(scale > 0.1)  # every parameter moves the residuals
+    err = np.abs(J - J_fd).max(axis=0) / scale
+    assert err.max() < 1e-4, f"largest column error {err.max():.2e}"

@@ -330,20 +330,26 @@ class Evaluator:
         return self.derivative_matrices_many(x, [name], fd_step)[name]
 
     def derivative_matrices_many(self, x, names, fd_step: float) -> dict:
-        """:meth:`derivative_matrices` of several poses: pose -> [(dK_i, dM_i), ...], one batch per parameter."""
+        """:meth:`derivative_matrices` of several poses, one batch per parameter.
+
+        Returns
+        -------
+        dict
+            pose -> ndarray, shape (p, 2, n, n): per parameter ``(dK_i, dM_i)`` (it unpacks as a list of pairs).
+        """
         z = self.spec.to_z(x)
         model = self.model(x)
         datas = [self.poses[n].data for n in names]
         geometry = self._geometry(names)
-        out = {n: [] for n in names}
+        n_dof = model.layout.n
+        out = np.empty((len(names), len(self.spec.params), 2, n_dof, n_dof))
         for i, p in enumerate(self.spec.params):
             h = fd_step if p.log else fd_step * 0.1
             zp = z.copy()
             zp[i] += h
             D = assemble_differences(model, self.model(self.spec.to_x(zp)), datas, geometry)
-            for n, d in zip(names, D):
-                out[n].append((d[0] / h, d[1] / h))
-        return out
+            np.divide(D, h, out=out[:, i])
+        return {n: out[k] for k, n in enumerate(names)}
 
     def jacobian(self, z, weights: Weights, pairing=None, names=None, fd_step: float = 1e-6) -> np.ndarray:
         """Weighted residual Jacobian at ``z`` (d residual / d z), shape (residuals, parameters)."""
@@ -386,8 +392,9 @@ class Evaluator:
         Phi, lam = st.Phi, st.lam
         Phi_k = Phi[:, idx]
         # all parameters at once: P[i] = Phi^T dK_i Phi_k, Q[i] = Phi^T dM_i Phi_k, shape (p, n, m)
-        P = Phi.T @ (np.stack([dK for dK, _ in derivs]) @ Phi_k)
-        Q = Phi.T @ (np.stack([dM for _, dM in derivs]) @ Phi_k)
+        D = np.asarray(derivs)  # (p, 2, n, n); no copy of derivative_matrices_many's
+        P = Phi.T @ (D[:, 0] @ Phi_k)
+        Q = Phi.T @ (D[:, 1] @ Phi_k)
         lam_k = lam[idx]
         F = P - lam_k * Q
         cols = np.arange(len(idx))

@@ -28,6 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import ModelFileError
+from ..io.tables import check_records
 
 DAMPING_KINDS = ("rayleigh", "modal")
 #: The keys of a model file's ``damping`` object.
@@ -164,20 +165,10 @@ def dampers_from_list(value, where: str = "joint_dampers") -> tuple:
     """:class:`JointDamper` records from the model file's ``joint_dampers`` list (see :func:`parse_damping`)."""
     from .parameters import JOINT_NAMES, LIMBS
 
-    if not isinstance(value, list) or not value:
-        raise ModelFileError(f"{where}: must be a non-empty list of {{\"joint\": A|B|C, \"limb\": \"all\"|1..4, "
-                             f"\"c\": N m s/rad}}, got {value!r}")
+    item = 'an object {"joint": A|B|C, "limb": "all"|1..4 (optional, default "all"), "c": N m s/rad}'
     out, seen = [], {}
-    for i, d in enumerate(value):
+    for i, d in enumerate(check_records(value, DAMPER_KEYS, ("joint", "c"), where, ModelFileError, item)):
         at = f"{where}[{i}]"
-        if not isinstance(d, dict):
-            raise ModelFileError(f"{at}: must be an object with keys joint, limb (optional, default \"all\"), c")
-        unknown = sorted(set(d) - set(DAMPER_KEYS))
-        if unknown:
-            raise ModelFileError(f"{at}: unknown key(s) {unknown}; allowed: {list(DAMPER_KEYS)}")
-        for key in ("joint", "c"):
-            if key not in d:
-                raise ModelFileError(f"{at}: a joint damper needs key {key!r}")
         if d["joint"] not in JOINT_NAMES:
             raise ModelFileError(f"{at}.joint: must be one of {list(JOINT_NAMES)}, got {d['joint']!r}")
         limb = d.get("limb", "all")

@@ -76,7 +76,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import PoseError, SrrrPinError
-from ..io.tables import read_json
+from ..io.tables import check_records, read_json
 
 SPEC_KEYS = ("base", "designs", "vary", "grid", "poses", "modes", "solver", "rod_modes")
 DESIGN_KEYS = ("name", "parameters", "effects", "elements_per_rod", "mass", "arm")
@@ -169,18 +169,11 @@ def expand(spec: dict, source: str = "spec") -> tuple:
     if "arm" in base and not isinstance(base["arm"], dict):
         raise SweepSpecError(f"{source}: base.arm must be an object (the model file's arm), got {base['arm']!r}")
     raw = spec.get("designs", [{"name": "base"}])
-    if not isinstance(raw, list) or not raw:
-        raise SweepSpecError(f"{source}: designs must be a non-empty list")
     designs = []
-    for i, d in enumerate(raw):
+    for i, d in enumerate(check_records(raw, DESIGN_KEYS, ("name",), f"{source}: designs", SweepSpecError)):
         where = f"{source}: designs[{i}]"
-        if not isinstance(d, dict):
-            raise SweepSpecError(f"{where}: must be an object with keys {list(DESIGN_KEYS)}")
-        bad = sorted(set(d) - set(DESIGN_KEYS))
-        if bad:
-            raise SweepSpecError(f"{where}: unknown key(s) {bad}; allowed: {list(DESIGN_KEYS)}")
-        if not isinstance(d.get("name"), str) or not d["name"]:
-            raise SweepSpecError(f"{where}: needs a name (a non-empty string)")
+        if not isinstance(d["name"], str) or not d["name"]:
+            raise SweepSpecError(f"{where}: name must be a non-empty string, got {d['name']!r}")
         if not isinstance(d.get("parameters", {}), dict) or not isinstance(d.get("effects", []), list):
             raise SweepSpecError(f"{where}: parameters must be an object and effects a list")
         if "arm" in d and d["arm"] is not None and not isinstance(d["arm"], dict):

@@ -187,6 +187,7 @@ def _write(tmp_path, damping, effects=({"family": "joint_compliance", "joint": "
     ({"joint_dampers": [{"joint": "B", "limb": 5, "c": 5.0}]}, None, "limb: must be 'all' or 1..4"),
     ({"joint_dampers": [{"joint": "B", "c": 5.0}, {"joint": "B", "limb": 2, "c": 1.0}]}, None, "given twice"),
     ({"joint_dampers": []}, None, "non-empty list"),
+    ({"joint_dampers": [{"joint": "B", "c": 5.0}, {"joint": "C"}]}, None, r"joint_dampers\[1\]: needs key 'c'"),
     ({"joint_dampers": [{"joint": "B", "c": 5.0}], "viscous": 1}, None, "one key"),
     ({"joint_dampers": [{"joint": "B", "c": 5.0}], "modal": [0.01]}, None, "cannot be combined"),
 ])

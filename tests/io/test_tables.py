@@ -52,3 +52,29 @@ def test_modes_will_not_overwrite_its_input(pose_file, capsys):
     assert main(["modes", "--poses", str(pose_file), "--elements", "1", "--out", str(pose_file)]) == 2
     assert "is the --poses input: it would be overwritten" in capsys.readouterr().err
     assert pose_file.read_text() == before
+
+
+@pytest.mark.parametrize("value, message", [
+    ([], "joint_dampers: must be a non-empty list, each item an object with keys ['joint', 'limb', 'c'] "
+         "(required: ['joint', 'c']); got []"),
+    ({"joint": "B"}, "joint_dampers: must be a non-empty list"),
+    ([{"joint": "B", "c": 1.0}, "B"], "joint_dampers[1]: must be an object with keys ['joint', 'limb', 'c'] "
+                                      "(required: ['joint', 'c']), got 'B'"),
+    ([{"joint": "B", "c": 1.0}, {"joint": "C", "c": 2.0, "kk": 1, "a": 2}],
+     "joint_dampers[1]: unknown key(s) ['a', 'kk']; allowed: ['joint', 'limb', 'c']"),
+    ([{"joint": "B", "c": 1.0}, {"c": 2.0}, {"limb": 2}],
+     "joint_dampers[1]: needs key 'joint' (required: ['joint', 'c'])"),
+])
+def test_check_records_names_the_item_and_the_keys(value, message):
+    from srrr_pin.io.tables import check_records
+
+    with pytest.raises(ModelFileError) as err:
+        check_records(value, ("joint", "limb", "c"), ("joint", "c"), "joint_dampers", ModelFileError)
+    assert str(err.value).startswith(message)
+
+
+def test_check_records_returns_the_list_itself():
+    from srrr_pin.io.tables import check_records
+
+    value = [{"joint": "B", "c": 1.0}, {"joint": "C", "limb": 2, "c": 2.0}]
+    assert check_records(value, ("joint", "limb", "c"), ("joint", "c"), "d", ValueError) is value

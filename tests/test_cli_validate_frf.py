@@ -98,3 +98,40 @@ def test_validate_out_needs_a_damped_model(tmp_path, capsys):
                  "--modes", str(EXAMPLE / "truth_heldout.csv"), "--sensors", str(EXAMPLE / "train" / "sensors.csv"),
                  "--ref", "p1:z", "--out", str(tmp_path / "val")]) == 2
     assert "needs damping" in capsys.readouterr().err
+
+
+def test_the_synthesised_target_and_the_prediction_share_one_solve(monkeypatch, model_file):
+    """The calibrated model's modes at a held-out pose are solved once, for the target and for its own prediction
+    (predict_frf's ``data``), and the FRFs are those of a fresh solve, bit for bit."""
+    from srrr_pin.calibration.frf_compare import heldout_comparisons, synthesised_target
+    from srrr_pin.core import modal
+    from srrr_pin.core.frf import predict_frf
+    from srrr_pin.core.model import set_pose
+    from srrr_pin.io.measured import read_modes
+    from srrr_pin.io.model_file import load_model
+    from srrr_pin.io.poses import read_poses
+    from srrr_pin.io.uff import read_sensor_nodes
+
+    model = load_model(model_file)
+    poses = read_poses(EXAMPLE / "heldout" / "poses.csv", model.parameters)
+    pose, other = poses[:2]
+    pm = read_modes(EXAMPLE / "truth_heldout.csv", [p.name for p in poses])[pose.name]
+    sensors = list(read_sensor_nodes(EXAMPLE / "train" / "sensors.csv", required=False)[0])
+    freq = np.linspace(0.5 * pm.freq_hz.min(), 1.1 * pm.freq_hz.max(), 201)
+    fresh_target = synthesised_target(model, pose, sensors, ("p1", "z"), freq, pm.freq_hz, pm.damping)
+    fresh = predict_frf(model, pose, sensors, ("p1", "z"), freq)
+    solves = []
+    solve = modal.solve_eigen
+    monkeypatch.setattr(modal, "solve_eigen", lambda *a, **k: solves.append(1) or solve(*a, **k))
+    data = model.createData()
+    set_pose(model, data, pose)
+    target = synthesised_target(model, pose, sensors, ("p1", "z"), freq, pm.freq_hz, pm.damping, data)
+    shared = predict_frf(model, pose, sensors, ("p1", "z"), freq, data=data)
+    assert len(solves) == 1
+    assert np.array_equal(target, fresh_target) and np.array_equal(shared.frf, fresh.frf)
+    assert np.array_equal(shared.mode_freq_hz, fresh.mode_freq_hz)
+    solves.clear()
+    heldout_comparisons(model, [pose], {pose.name: pm}, None, sensors, ("p1", "z"))
+    assert len(solves) == 2  # the calibrated model's (target and prediction) and the nominal robot's
+    with pytest.raises(ValueError, match=f"set at pose '{pose.name}', not '{other.name}'"):
+        predict_frf(model, other, sensors, ("p1", "z"), freq, data=data)

@@ -40,22 +40,27 @@ class FrfComparison:
         return int(np.argmax(np.sqrt(np.mean(np.abs(self.target) ** 2, axis=1))))
 
 
-def compare(models: dict, pose, sensors, freq_hz, target, channels, reference, target_label: str) -> FrfComparison:
-    """:class:`FrfComparison` of ``target`` against each model of ``models`` (label -> Model with damping)."""
+def compare(models: dict, pose, sensors, freq_hz, target, channels, reference, target_label: str,
+            datas: dict | None = None) -> FrfComparison:
+    """:class:`FrfComparison` of ``target`` against each model of ``models`` (label -> Model with damping);
+    ``datas`` (label -> that model's Data at ``pose``, optional): what is already solved there
+    (:func:`~srrr_pin.core.frf.predict_frf`'s ``data``)."""
     freq_hz = np.asarray(freq_hz, dtype=float)
     out = FrfComparison(pose.name, freq_hz, tuple(channels), tuple(reference), np.asarray(target), target_label)
     for label, model in models.items():
-        pred = predict_frf(model, pose, sensors, tuple(reference), freq_hz)
+        pred = predict_frf(model, pose, sensors, tuple(reference), freq_hz, data=(datas or {}).get(label))
         index = {c: k for k, c in enumerate(pred.channels)}
         out.predicted[label] = pred.frf[[index[tuple(c)] for c in channels]]
     return out
 
 
-def synthesised_target(model, pose, sensors, reference, freq_hz, truth_freq_hz, truth_damping) -> np.ndarray:
+def synthesised_target(model, pose, sensors, reference, freq_hz, truth_freq_hz, truth_damping,
+                       data=None) -> np.ndarray:
     """FRFs (3 n_sensors, F) of ``model``'s modal superposition (every mode up to
     :data:`~srrr_pin.core.frf.MODES_ABOVE` times the band's top, as :func:`~srrr_pin.core.frf.predict_frf`) with
     the paired modes' (nearest frequency) frequencies and damping ratios replaced by the truth's: what a held-out
-    pose with only modal truth allows.
+    pose with only modal truth allows.  ``data``: ``model``'s Data with ``pose`` set, into which the modes are
+    solved (e.g. for :func:`~srrr_pin.core.frf.predict_frf` of the same model at the pose; default: a fresh one).
 
     The truth's shapes are not known there, so this checks frequencies and damping, not shapes."""
     from ..core.frf import MODES_ABOVE, modes_up_to
@@ -65,8 +70,12 @@ def synthesised_target(model, pose, sensors, reference, freq_hz, truth_freq_hz, 
 
     truth_freq_hz, truth_damping = np.asarray(truth_freq_hz, float), np.asarray(truth_damping, float)
     freq_hz = np.asarray(freq_hz, dtype=float)
-    data = model.createData()
-    set_pose(model, data, pose)
+    if data is None:
+        data = model.createData()
+        set_pose(model, data, pose)
+    elif data.pose is not pose:
+        raise ValueError(f"synthesised_target: data is set at pose {getattr(data.pose, 'name', None)!r}, "
+                         f"not {pose.name!r}")
     f, phi = modes_up_to(model, data, MODES_ABOVE * freq_hz.max(), start=max(24, len(truth_freq_hz) + 6))
     zeta = model.damping_ratios(f)
     idx = list(pair_modes(truth_freq_hz, f).index)
@@ -157,7 +166,7 @@ def heldout_comparisons(model, poses, modes=None, frf_data=None, sensors=None, r
     -> PoseModes with ``damping``) with the model's shapes at ``sensors`` (:func:`synthesised_target`), for a
     hammer at ``reference`` over ``band`` (Hz; default 0.5 times the lowest to 1.1 times the highest truth
     frequency) in ``lines`` lines.  Measured FRFs keep their own lines, within ``band`` when given."""
-    from ..core.model import build_model
+    from ..core.model import build_model, set_pose
     from ..errors import SrrrPinError
 
     if model.dampers:
@@ -195,10 +204,14 @@ def heldout_comparisons(model, poses, modes=None, frf_data=None, sensors=None, r
                                "synthesise its FRFs (or give --frf with measured ones)")
         lo, hi = band if band is not None else (0.5 * pm.freq_hz.min(), 1.1 * pm.freq_hz.max())
         freq = np.linspace(lo, hi, lines)
-        target = synthesised_target(model, pose, sensors, reference, freq, pm.freq_hz, pm.damping)
+        # one Data of the calibrated model at the pose: its modes and K, M are solved once, for the target and
+        # for its own prediction
+        data = model.createData()
+        set_pose(model, data, pose)
+        target = synthesised_target(model, pose, sensors, reference, freq, pm.freq_hz, pm.damping, data)
         channels = tuple((s.name, d) for s in sensors for d in "xyz")
         out.append(compare(models, pose, sensors, freq, target, channels, reference,
-                           "truth f and zeta, model shapes"))
+                           "truth f and zeta, model shapes", {"calibrated": data}))
     return out
 
 

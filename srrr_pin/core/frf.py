@@ -124,7 +124,7 @@ def modes_up_to(model, data, top_hz: float, start: int = 24) -> tuple:
         n = min(model.n_dof, 2 * n)
 
 
-def predict_frf(model, pose, sensors, reference, freq_hz, n_modes: int | None = None) -> PredictedFrf:
+def predict_frf(model, pose, sensors, reference, freq_hz, n_modes: int | None = None, data=None) -> PredictedFrf:
     """Accelerance of ``model`` at ``pose`` at every direction of ``sensors`` for a hammer at ``reference``.
 
     Parameters
@@ -141,11 +141,19 @@ def predict_frf(model, pose, sensors, reference, freq_hz, n_modes: int | None = 
         Modes to superpose; default: every mode up to :data:`MODES_ABOVE` times ``max(freq_hz)``.
         With joint dampers the FRF is a direct solve (:func:`direct_accelerance`), and ``n_modes`` (the
         same default) only picks the complex modes reported in ``mode_freq_hz``, ``mode_damping``.
+    data : Data, optional
+        ``model``'s data with ``pose`` set (:func:`~srrr_pin.core.model.set_pose`), shared with another
+        computation at that pose (e.g. :func:`~srrr_pin.calibration.frf_compare.synthesised_target`) so that
+        nothing is solved twice: its K, M are used, and so are its modes (``data.freq_hz``, ``data.modes``) when
+        they reach :data:`MODES_ABOVE` times ``max(freq_hz)`` (or are all of them) and ``n_modes`` is not given;
+        otherwise the modes are solved into it.  Default: a fresh one.
 
     Raises
     ------
     SrrrPinError
         A model without damping, an unknown reference sensor or direction, non-positive lines.
+    ValueError
+        ``data`` set at another pose.
     """
     from .interpolation import sensor_matrix
     from .modal import compute_modes
@@ -163,8 +171,12 @@ def predict_frf(model, pose, sensors, reference, freq_hz, n_modes: int | None = 
     freq_hz = np.asarray(freq_hz, dtype=float)
     if freq_hz.size == 0 or not np.all(np.isfinite(freq_hz)) or freq_hz.min() <= 0:
         raise SrrrPinError("the frequency lines must be finite and positive")
-    data = model.createData()
-    set_pose(model, data, pose)
+    top = MODES_ABOVE * freq_hz.max()
+    if data is None:
+        data = model.createData()
+        set_pose(model, data, pose)
+    elif data.pose is not pose:
+        raise ValueError(f"predict_frf: data is set at pose {getattr(data.pose, 'name', None)!r}, not {pose.name!r}")
     channels = tuple((n, d) for n in names for d in DOFS)
     ref_row = 3 * names.index(reference[0]) + DOFS.index(reference[1])
     if model.dampers:
@@ -172,7 +184,7 @@ def predict_frf(model, pose, sensors, reference, freq_hz, n_modes: int | None = 
         from .modal import compute_complex_modes
 
         cm = compute_complex_modes(model, data)
-        keep = cm.freq_hz <= max(MODES_ABOVE * freq_hz.max(), cm.freq_hz[0])
+        keep = cm.freq_hz <= max(top, cm.freq_hz[0])
         if n_modes is not None:
             keep = np.arange(len(cm.freq_hz)) < int(n_modes)
         S = sensor_matrix(model, data, list(sensors))
@@ -180,8 +192,9 @@ def predict_frf(model, pose, sensors, reference, freq_hz, n_modes: int | None = 
         return PredictedFrf(pose.name, freq_hz, H, channels, tuple(reference), cm.freq_hz[keep],
                             cm.damping_ratio[keep])
     if n_modes is None:
-        f, phi = modes_up_to(model, data, MODES_ABOVE * freq_hz.max())
-        keep = f <= max(MODES_ABOVE * freq_hz.max(), f[0])
+        solved = data.freq_hz is not None and (data.freq_hz[-1] >= top or len(data.freq_hz) == model.n_dof)
+        f, phi = (data.freq_hz, data.modes) if solved else modes_up_to(model, data, top)
+        keep = f <= max(top, f[0])
         f, phi = f[keep], phi[:, keep]
     else:
         f, phi = compute_modes(model, data, min(int(n_modes), model.n_dof))

@@ -178,6 +178,51 @@ def hybrid(poses, step):
           f"{dev(f_os, f_exact):.1e} (goal 0.1 %)")
 
 
+def floor(model, poses, a_ms):
+    """Where the fast path's time per pose goes, stage by stage, against the floor of its method: one dense
+    generalized eigen solution of the condensed (K, M) per pose (66 coordinates)."""
+    from scipy.linalg import eigh
+
+    from srrr_pin.core.assembly import assemble_matrices
+    from srrr_pin.core.model import pose_geometries
+    from srrr_pin.studies.fastpath import FastSolver, corrected_eigenvalues
+
+    n = len(poses)
+    with Clock() as c_setup:
+        fast = FastSolver(model, 6)
+    reduced, data = fast.reduced, fast.data
+    with Clock() as c_geo:
+        geometries = [pose_geometries(reduced, data, poses[i:i + 128]) for i in range(0, n, 128)]
+    with Clock() as c_asm:
+        A = np.concatenate([assemble_matrices(reduced, data, ("K", "M", "H"), dense=True, geometry=g)
+                            for g in geometries])
+    W, X = np.empty((n, fast.q)), np.empty((n, reduced.n_dof, fast.q))
+    with Clock() as c_eig:
+        for i in range(n):
+            W[i], X[i] = fast._warm(A[i, 0], A[i, 1])
+    with Clock() as c_cor:
+        corrected_eigenvalues(W, X, A[:, 2], 6)
+    with Clock() as c_dense:
+        for i in range(n):
+            eigh(A[i, 0], A[i, 1], driver="gvd")
+    with Clock() as c_low:
+        for i in range(n):
+            eigh(A[i, 0], A[i, 1], subset_by_index=[0, fast.q - 1], driver="gvx")
+    stages = (("inverse kinematics and geometry (pose_geometries, batches of 128)", c_geo),
+              ("assembly of the condensed K, M, H (assemble_matrices, dense)", c_asm),
+              ("eigen: warm-started subspace iteration", c_eig),
+              ("residual correction", c_cor))
+    total = sum(c.cpu for _, c in stages)
+    print(f"\nwhere the fast path's time goes ({n} poses, {reduced.n_dof} condensed coordinates; CPU ms per pose; "
+          f"condensation once per model: {1e3 * c_setup.cpu:.0f} ms)")
+    for label, c in stages:
+        print(f"  {label:70s}{c.per(n)[1]:8.3f} ms  {100 * c.cpu / total:4.0f} %")
+    print(f"  {'sum of the stages':70s}{1e3 * total / n:8.3f} ms  = {a_ms[1] / (1e3 * total / n):.1f}x (a) CPU")
+    print(f"  floor: dense generalized eigen of the {reduced.n_dof}-coordinate (K, M), every mode (gvd) "
+          f"{c_dense.per(n)[1]:.3f} ms, the lowest {fast.q} (gvx) {c_low.per(n)[1]:.3f} ms per pose; "
+          f"100x (a) would be {a_ms[1] / 100:.3f} ms")
+
+
 def sweep_spec(designs):
     diameters = np.linspace(0.060, 0.080, designs)
     return {"base": {"elements_per_rod": 10},
@@ -188,7 +233,7 @@ def sweep_spec(designs):
 
 
 #: The parts of the benchmark, in the order they run.
-PARTS = ("process", "core", "breakdown", "sweep", "hybrid")
+PARTS = ("process", "core", "breakdown", "floor", "sweep", "hybrid")
 
 
 def main():
@@ -198,7 +243,8 @@ def main():
     ap.add_argument("--quick", action="store_true", help="a coarse 5 x 5 grid instead of 21 x 21 (smoke test)")
     ap.add_argument("--parts", nargs="+", choices=PARTS, default=list(PARTS),
                     help="what to run (default all): core = (a), (a0), (b), (b'), (c) and accuracy; process = the "
-                         "whole srrr-pin map process; breakdown = why fe_reference is slow; sweep = Dask; "
+                         "whole srrr-pin map process; breakdown = why fe_reference is slow; floor = where the fast "
+                         "path's time per pose goes, against a 66-coordinate dense eigen solution; sweep = Dask; "
                          "hybrid = (h)")
     args = ap.parse_args()
 
@@ -295,6 +341,8 @@ def main():
             print(f"  {label:66s}{wall:9.2f} ms/pose {base / wall:6.1f}x   "
                   f"dev vs exact {dev(f, f_b[::args.subset]):.1e}")
 
+    if "floor" in parts:
+        floor(model, poses, a_ms)
     if "sweep" in parts:
         from srrr_pin.studies.sweep import run_sweep
 

@@ -223,27 +223,30 @@ def floor(model, poses, a_ms):
           f"100x (a) would be {a_ms[1] / 100:.3f} ms")
 
 
-def sweep_spec(designs):
+def sweep_spec(designs, step=0.01):
     diameters = np.linspace(0.060, 0.080, designs)
     return {"base": {"elements_per_rod": 10},
             "designs": [{"name": f"D={d:.4f}", "parameters": {"rod_outer_diameter": float(d),
                                                               "rod_inner_diameter": float(d - 0.016)}}
                         for d in diameters],
-            "grid": {"pose": "paper1", "xy_range": "-0.1:0.1:0.01"}}
+            "grid": {"pose": "paper1", "xy_range": f"-0.1:0.1:{step}"}}
 
 
 #: The parts of the benchmark, in the order they run.
-PARTS = ("process", "core", "breakdown", "floor", "sweep", "hybrid")
+PARTS = ("process", "core", "breakdown", "floor", "sweep", "hybrid", "identification")
 
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--subset", type=int, default=7, help="every N-th grid pose for the slow variants (default 7)")
     ap.add_argument("--designs", type=int, default=8, help="designs of the Dask sweep (default 8)")
+    ap.add_argument("--sweep-step", type=float, default=0.01,
+                    help="grid step of the Dask sweep's designs (m, default 0.01: 441 poses; 0.005: 1681)")
     ap.add_argument("--quick", action="store_true", help="a coarse 5 x 5 grid instead of 21 x 21 (smoke test)")
     ap.add_argument("--parts", nargs="+", choices=PARTS, default=list(PARTS),
                     help="what to run (default all): core = (a), (a0), (b), (b'), (c) and accuracy; process = the "
-                         "whole srrr-pin map process; breakdown = why fe_reference is slow; floor = where the fast "
+                         "whole srrr-pin map process; breakdown = why fe_reference is slow; identification = "
+                         "bench/identification.py (seconds per pose of 33 FRFs); floor = where the fast "
                          "path's time per pose goes, against a 66-coordinate dense eigen solution; sweep = Dask; "
                          "hybrid = (h)")
     args = ap.parse_args()
@@ -346,14 +349,15 @@ def main():
     if "sweep" in parts:
         from srrr_pin.studies.sweep import run_sweep
 
-        spec = sweep_spec(2 if args.quick else args.designs)
+        spec = sweep_spec(2 if args.quick else args.designs, step if args.quick else args.sweep_step)
         serial = run_sweep(spec, "serial")
         t0 = time.perf_counter()
         parallel = run_sweep(spec, workers=2)
         total = time.perf_counter() - t0
         same = all(np.array_equal(a["freq_hz"], b["freq_hz"]) for a, b in zip(serial.results, parallel.results))
         control = parallel_control()
-        print(f"\nDask sweep: {len(serial.designs)} designs (rod diameters) x {n} poses, fast path")
+        print(f"\nDask sweep: {len(serial.designs)} designs (rod diameters) x {len(serial.results[0]['poses'])} "
+              f"poses, fast path; one task per design, {serial.seconds / len(serial.designs):.2f} s each serially")
         print(f"  serial {serial.seconds:.2f} s; LocalCluster of 2 worker processes {parallel.seconds:.2f} s "
               f"(+ {total - parallel.seconds:.2f} s to start it, import on the workers and stop it): speed-up "
               f"{serial.seconds / parallel.seconds:.2f}x ({serial.seconds / total:.2f}x with the start); "
@@ -362,6 +366,13 @@ def main():
               f"machine right now (load average {', '.join(f'{v:.1f}' for v in os.getloadavg())})")
     if "hybrid" in parts:
         hybrid(poses, step)
+    if "identification" in parts:
+        import runpy
+
+        print("\nidentification from FRFs (bench/identification.py, the bundled hammer test, no pictures)")
+        here = os.path.dirname(os.path.abspath(__file__))
+        runpy.run_path(os.path.join(here, "identification.py"))["main"](["--no-pictures"] + (["--poses", "2"]
+                                                                                              if args.quick else []))
     print(f"\npeak RSS of this benchmark process: {resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.0f} MB")
 
 

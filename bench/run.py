@@ -144,6 +144,25 @@ def parallel_control(n=4_000_000):
     return serial / parallel
 
 
+def pool_control(designs, settings) -> tuple:
+    """The sweep's designs on a plain pool of two processes, no Dask: (serial s, pool s), the same tasks."""
+    import multiprocessing as mp
+
+    from srrr_pin.studies.sweep import run_design, warm_up
+
+    t0 = time.perf_counter()
+    for d in designs:
+        run_design(d, settings)
+    serial = time.perf_counter() - t0
+    with mp.get_context("spawn").Pool(2) as pool:
+        pool.starmap(warm_up, [(), ()])
+        pool.starmap(run_design, [(designs[0], settings)] * 2)  # first calls on both processes
+        t0 = time.perf_counter()
+        pool.starmap(run_design, [(d, settings) for d in designs], chunksize=1)
+        parallel = time.perf_counter() - t0
+    return serial, parallel
+
+
 def hybrid(poses, step):
     """(h): the hybrid robot's map fast path against the OpenSees hybrid, per pose, in this run."""
     import warnings
@@ -356,6 +375,10 @@ def main():
         total = time.perf_counter() - t0
         same = all(np.array_equal(a["freq_hz"], b["freq_hz"]) for a, b in zip(serial.results, parallel.results))
         control = parallel_control()
+        from srrr_pin.studies.sweep import expand
+
+        designs, settings = expand(spec, "bench")
+        pool_serial, pool_parallel = pool_control(designs, settings)
         print(f"\nDask sweep: {len(serial.designs)} designs (rod diameters) x {len(serial.results[0]['poses'])} "
               f"poses, fast path; one task per design, {serial.seconds / len(serial.designs):.2f} s each serially")
         print(f"  serial {serial.seconds:.2f} s; LocalCluster of 2 worker processes {parallel.seconds:.2f} s "
@@ -363,7 +386,9 @@ def main():
               f"{serial.seconds / parallel.seconds:.2f}x ({serial.seconds / total:.2f}x with the start); "
               f"results identical: {same}")
         print(f"  control: two plain Python processes run {control:.2f}x faster than one after the other on this "
-              f"machine right now (load average {', '.join(f'{v:.1f}' for v in os.getloadavg())})")
+              f"machine right now (load average {', '.join(f'{v:.1f}' for v in os.getloadavg())}); the same "
+              f"designs on a plain pool of two processes (no Dask): {pool_serial:.2f} s serial, {pool_parallel:.2f} s "
+              f"on the pool, {pool_serial / pool_parallel:.2f}x")
     if "hybrid" in parts:
         hybrid(poses, step)
     if "identification" in parts:

@@ -1,6 +1,7 @@
 """Results written whole or not at all; a bad --out found before the work; Ctrl-C ends cleanly."""
 
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -76,11 +77,23 @@ def _interrupt(args, after_s, cwd):
     return proc.returncode, err, children
 
 
+def _calibrate_args(out) -> list:
+    return ["calibrate", str(DATA / "paper_ansys"), "--out", str(out), "--quiet", "--workers", "2"]
+
+
+@pytest.fixture(scope="module")
+def complete_calibration(tmp_path_factory):
+    """One complete result of the calibration that the Ctrl-C tests interrupt (the old result each keeps)."""
+    out = tmp_path_factory.mktemp("complete") / "cal"
+    assert main(_calibrate_args(out)) == 0
+    return out
+
+
 @pytest.mark.parametrize("after_s", [1.0, 2.5, 4.0])  # reading the data, screening, fitting (it takes ~10 s)
-def test_ctrl_c_during_calibrate_keeps_the_old_result_and_ends_the_workers(tmp_path, after_s):
+def test_ctrl_c_during_calibrate_keeps_the_old_result_and_ends_the_workers(tmp_path, after_s, complete_calibration):
     out = tmp_path / "cal"
-    args = ["calibrate", str(DATA / "paper_ansys"), "--out", str(out), "--quiet", "--workers", "2"]
-    assert main(args) == 0  # the old, complete result
+    args = _calibrate_args(out)
+    shutil.copytree(complete_calibration, out)  # the old, complete result
     before = {p.name: p.read_bytes() for p in out.iterdir()}
     code, err, children = _interrupt(args, after_s, tmp_path)
     assert code == 130, err

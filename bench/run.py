@@ -212,21 +212,24 @@ def floor(model, poses, a_ms):
     reduced, data = fast.reduced, fast.data
     with Clock() as c_geo:
         geometries = [pose_geometries(reduced, data, poses[i:i + 128]) for i in range(0, n, 128)]
-    with Clock() as c_asm:
-        A = np.concatenate([assemble_matrices(reduced, data, ("K", "M", "H"), dense=True, geometry=g)
-                            for g in geometries])
+    with Clock() as c_asm:  # per chunk, as the fast path does (no copy into one array)
+        chunks = [assemble_matrices(reduced, data, ("K", "M", "H"), dense=True, geometry=g) for g in geometries]
+    pencils = [(A[i, 0], A[i, 1]) for A in chunks for i in range(A.shape[0])]
     W, X = np.empty((n, fast.q)), np.empty((n, reduced.n_dof, fast.q))
     with Clock() as c_eig:
-        for i in range(n):
-            W[i], X[i] = fast._warm(A[i, 0], A[i, 1])
+        for i, (K, M) in enumerate(pencils):
+            W[i], X[i] = fast._warm(K, M)
     with Clock() as c_cor:
-        corrected_eigenvalues(W, X, A[:, 2], 6)
+        start = 0
+        for A in chunks:
+            corrected_eigenvalues(W[start:start + len(A)], X[start:start + len(A)], A[:, 2], 6)
+            start += len(A)
     with Clock() as c_dense:
-        for i in range(n):
-            eigh(A[i, 0], A[i, 1], driver="gvd")
+        for K, M in pencils:
+            eigh(K, M, driver="gvd")
     with Clock() as c_low:
-        for i in range(n):
-            eigh(A[i, 0], A[i, 1], subset_by_index=[0, fast.q - 1], driver="gvx")
+        for K, M in pencils:
+            eigh(K, M, subset_by_index=[0, fast.q - 1], driver="gvx")
     stages = (("inverse kinematics and geometry (pose_geometries, batches of 128)", c_geo),
               ("assembly of the condensed K, M, H (assemble_matrices, dense)", c_asm),
               ("eigen: warm-started subspace iteration", c_eig),

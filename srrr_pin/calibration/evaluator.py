@@ -265,10 +265,10 @@ class Evaluator:
         works = [self.poses[n] for n in names]
         if model is self.model_ref or model.effects == self.model_ref.effects:
             return [(w.K0, w.M0) for w in works]
-        D = assemble_differences(self.model_ref, model, [w.data for w in works], self._geometry(names))
+        D = assemble_differences(self.model_ref, model, [w.data for w in works], self.geometry(names))
         return [(w.K0 + d[0], w.M0 + d[1]) for w, d in zip(works, D)]
 
-    def _geometry(self, names):
+    def geometry(self, names):
         """The geometries of poses ``names`` stacked (:func:`~srrr_pin.core.kinematics.stack_geometries`)."""
         key = tuple(names)
         if key not in self._geometries:  # a few keys: all poses, the folds, single poses
@@ -340,7 +340,7 @@ class Evaluator:
         z = self.spec.to_z(x)
         model = self.model(x)
         datas = [self.poses[n].data for n in names]
-        geometry = self._geometry(names)
+        geometry = self.geometry(names)
         n_dof = model.layout.n
         out = np.empty((len(names), len(self.spec.params), 2, n_dof, n_dof))
         for i, p in enumerate(self.spec.params):

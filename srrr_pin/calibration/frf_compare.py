@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..core.frf import DOFS, accelerance, predict_frf
+from ..core.frf import DOFS, accelerance, data_at, predict_frf
 
 #: Colours and styles of the overlays: target, nominal, calibrated (any other label: black).
 STYLE = {"target": ("0.45", "-", 1.0), "nominal": ("tab:blue", ":", 1.0), "calibrated": ("tab:red", "--", 0.9)}
@@ -65,17 +65,11 @@ def synthesised_target(model, pose, sensors, reference, freq_hz, truth_freq_hz, 
     The truth's shapes are not known there, so this checks frequencies and damping, not shapes."""
     from ..core.frf import MODES_ABOVE, modes_up_to
     from ..core.interpolation import sensor_matrix
-    from ..core.model import set_pose
     from ..correlation.pairing import pair_modes
 
     truth_freq_hz, truth_damping = np.asarray(truth_freq_hz, float), np.asarray(truth_damping, float)
     freq_hz = np.asarray(freq_hz, dtype=float)
-    if data is None:
-        data = model.createData()
-        set_pose(model, data, pose)
-    elif data.pose is not pose:
-        raise ValueError(f"synthesised_target: data is set at pose {getattr(data.pose, 'name', None)!r}, "
-                         f"not {pose.name!r}")
+    data = data_at(model, pose, data, "synthesised_target")
     f, phi = modes_up_to(model, data, MODES_ABOVE * freq_hz.max(), start=max(24, len(truth_freq_hz) + 6))
     zeta = model.damping_ratios(f)
     idx = list(pair_modes(truth_freq_hz, f).index)
@@ -166,7 +160,7 @@ def heldout_comparisons(model, poses, modes=None, frf_data=None, sensors=None, r
     -> PoseModes with ``damping``) with the model's shapes at ``sensors`` (:func:`synthesised_target`), for a
     hammer at ``reference`` over ``band`` (Hz; default 0.5 times the lowest to 1.1 times the highest truth
     frequency) in ``lines`` lines.  Measured FRFs keep their own lines, within ``band`` when given."""
-    from ..core.model import build_model, set_pose
+    from ..core.model import build_model
     from ..errors import SrrrPinError
 
     if model.dampers:
@@ -206,8 +200,7 @@ def heldout_comparisons(model, poses, modes=None, frf_data=None, sensors=None, r
         freq = np.linspace(lo, hi, lines)
         # one Data of the calibrated model at the pose: its modes and K, M are solved once, for the target and
         # for its own prediction
-        data = model.createData()
-        set_pose(model, data, pose)
+        data = data_at(model, pose)
         target = synthesised_target(model, pose, sensors, reference, freq, pm.freq_hz, pm.damping, data)
         channels = tuple((s.name, d) for s in sensors for d in "xyz")
         out.append(compare(models, pose, sensors, freq, target, channels, reference,

@@ -15,7 +15,6 @@ from threadpoolctl import threadpool_limits
 
 from ..core.assembly import assemble, assemble_differences
 from ..core.interpolation import sensor_matrix
-from ..core.kinematics import stack_geometries
 from ..core.modal import frequencies_hz, solve_eigen
 from ..core.model import set_pose
 from ..correlation.pairing import pair_modes
@@ -73,7 +72,7 @@ def screen_chunk(measured, current, library, parameters, families, base_model=NO
         sigma_f, sigma_s = current.sigma_f, current.sigma_s
 
         works = list(ev.poses.values())
-        geometry = stack_geometries(w.data.geometry for w in works)
+        geometry = ev.geometry(list(ev.poses))
 
         def cost(effects) -> float:
             model = base_model.build(parameters, effects, SCREEN_ELEMENTS)

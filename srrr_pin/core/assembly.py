@@ -518,19 +518,32 @@ def batch_difference_terms(model_a, model_b, datas, geometry) -> list | None:
     """
     _check_differenceable(model_a, model_b)
     layout = model_a.layout
-    terms = []
-    changed = [key for key in ROD_ORDER if model_a.rods[key] is not model_b.rods[key]]
+    stacked = {}
+    changed = _changed_rods(model_a, model_b)
     if changed:
         per_pose = [rod_maps(model_a, d) for d in datas]
         for key in changed:
             maps = [m[key] for m in per_pose]
             if any(not np.array_equal(g.cols, maps[0].cols) for g in maps):
                 return None
-            gamma = LocalMap(maps[0].cols, np.stack([g.values for g in maps]), layout.n)
-            ra, rb = model_a.rods[key], model_b.rods[key]
-            terms.append(("K", rb.K_local - ra.K_local, gamma))
-            terms.append(("M", rb.M_local - ra.M_local, gamma))
-    return terms + _effect_differences(model_a, model_b, layout, geometry, None)
+            stacked[key] = LocalMap(maps[0].cols, np.stack([g.values for g in maps]), layout.n)
+    return (_rod_differences(model_a, model_b, changed, stacked)
+            + _effect_differences(model_a, model_b, layout, geometry, None))
+
+
+def _changed_rods(model_a, model_b) -> list:
+    """The rods whose matrices differ between the two models."""
+    return [key for key in ROD_ORDER if model_a.rods[key] is not model_b.rods[key]]
+
+
+def _rod_differences(model_a, model_b, changed, maps) -> list:
+    """The terms of the ``changed`` rods' matrix differences, on their maps (``maps[key]``, per pose or stacked)."""
+    terms = []
+    for key in changed:
+        ra, rb = model_a.rods[key], model_b.rods[key]
+        terms.append(("K", rb.K_local - ra.K_local, maps[key]))
+        terms.append(("M", rb.M_local - ra.M_local, maps[key]))
+    return terms
 
 
 def _check_differenceable(model_a, model_b) -> None:
@@ -576,14 +589,8 @@ def difference_terms(model_a, model_b, data) -> list:
     _check_differenceable(model_a, model_b)
     arm_a, arm_b = getattr(model_a, "arm", None), getattr(model_b, "arm", None)
     layout, geometry = model_a.layout, data.geometry
-    terms = []
-    changed = [key for key in ROD_ORDER if model_a.rods[key] is not model_b.rods[key]]
-    if changed:
-        maps = rod_maps(model_a, data)
-        for key in changed:
-            ra, rb = model_a.rods[key], model_b.rods[key]
-            terms.append(("K", rb.K_local - ra.K_local, maps[key]))
-            terms.append(("M", rb.M_local - ra.M_local, maps[key]))
+    changed = _changed_rods(model_a, model_b)
+    terms = _rod_differences(model_a, model_b, changed, rod_maps(model_a, data) if changed else {})
     arm = None if arm_a is None else arm_a.at_pose(getattr(data, "pose", None))  # carries point masses on its links
     terms += _effect_differences(model_a, model_b, layout, geometry, arm)
     if arm_a is not None and arm_a is not arm_b:  # the same arm, its joint springs may differ (arm_joint_compliance)

@@ -124,6 +124,24 @@ def modes_up_to(model, data, top_hz: float, start: int = 24) -> tuple:
         n = min(model.n_dof, 2 * n)
 
 
+def data_at(model, pose, data=None, caller: str = "data_at"):
+    """``data`` (``model``'s, checked to be set at ``pose``), or a fresh Data of ``model`` set at ``pose``.
+
+    Raises
+    ------
+    ValueError
+        ``data`` set at another pose (``caller`` names who was given it).
+    """
+    from .model import set_pose
+
+    if data is None:
+        data = model.createData()
+        set_pose(model, data, pose)
+    elif data.pose is not pose:
+        raise ValueError(f"{caller}: data is set at pose {getattr(data.pose, 'name', None)!r}, not {pose.name!r}")
+    return data
+
+
 def predict_frf(model, pose, sensors, reference, freq_hz, n_modes: int | None = None, data=None) -> PredictedFrf:
     """Accelerance of ``model`` at ``pose`` at every direction of ``sensors`` for a hammer at ``reference``.
 
@@ -157,7 +175,6 @@ def predict_frf(model, pose, sensors, reference, freq_hz, n_modes: int | None = 
     """
     from .interpolation import sensor_matrix
     from .modal import compute_modes
-    from .model import set_pose
 
     if not model.has_damping:
         raise SrrrPinError("the model has no damping: an FRF needs it; add \"damping\": {\"rayleigh\": {\"alpha\": a, "
@@ -172,11 +189,7 @@ def predict_frf(model, pose, sensors, reference, freq_hz, n_modes: int | None = 
     if freq_hz.size == 0 or not np.all(np.isfinite(freq_hz)) or freq_hz.min() <= 0:
         raise SrrrPinError("the frequency lines must be finite and positive")
     top = MODES_ABOVE * freq_hz.max()
-    if data is None:
-        data = model.createData()
-        set_pose(model, data, pose)
-    elif data.pose is not pose:
-        raise ValueError(f"predict_frf: data is set at pose {getattr(data.pose, 'name', None)!r}, not {pose.name!r}")
+    data = data_at(model, pose, data, "predict_frf")
     channels = tuple((n, d) for n in names for d in DOFS)
     ref_row = 3 * names.index(reference[0]) + DOFS.index(reference[1])
     if model.dampers:

@@ -70,7 +70,7 @@ def as_local_map(gamma) -> LocalMap:
 
 
 def _pattern(n: int, count: int, col_sets: list, owners: list):
-    """Cached sparsity pattern of the blocks ``cols x cols`` of every term (in the given order).
+    """Cached summation of the blocks ``cols x cols`` of every term (in the given order) into the matrices.
 
     Parameters
     ----------
@@ -91,7 +91,11 @@ def _pattern(n: int, count: int, col_sets: list, owners: list):
     to_sparse : scipy.sparse.csr_matrix, shape (bounds[-1], E)
         Sums the E block entries (row-major within each block, blocks in order) into
         that data, each block symmetrised: entry (a, b) adds half to (i, j) and half to
-        (j, i), so every matrix is exactly symmetric.
+        (j, i).  Its rows are in canonical form and the rows of (i, j) and (j, i) hold
+        the same entries with the same weights in the same order, so every matrix is
+        exactly symmetric.
+    positions : ndarray of int, shape (bounds[-1],)
+        Where each data slot is in the matrices stacked dense, flat (count, n, n).
     """
     key = (n, count, tuple(c.shape for c in col_sets), b"".join(c.tobytes() for c in col_sets),
            b"".join(o.tobytes() for o in owners))
@@ -116,40 +120,10 @@ def _build_pattern(n: int, count: int, col_sets: list, owners: list):
         indptr.append(np.searchsorted(u // n, np.arange(n + 1)).astype(np.int32))
     half = np.full(2 * entries, 0.5)
     to_sparse = sp.csr_matrix((half, (slot.ravel(), e2)), shape=(int(bounds[-1]), entries))
-    return indices, indptr, bounds, to_sparse
-
-
-_DENSE_PLANS: OrderedDict = OrderedDict()
-
-
-def _dense_plan(n: int, col_sets: list, owners: list) -> list:
-    """Cached plan to add every block into dense (count, n, n) arrays: ``[(batch, terms, flat index)]``.
-
-    The terms of a batch are split into subsets that touch disjoint entries, so that
-    each subset is one fancy-indexed addition (duplicated indices in one addition
-    would not accumulate).
-    """
-    key = (n, tuple(c.shape for c in col_sets), b"".join(c.tobytes() for c in col_sets),
-           b"".join(o.tobytes() for o in owners))
-    return _cached(_DENSE_PLANS, key, lambda: _build_dense_plan(n, col_sets, owners))
-
-
-def _build_dense_plan(n: int, col_sets: list, owners: list) -> list:
-    plan = []
-    for b, (cols, owner) in enumerate(zip(col_sets, owners)):
-        subsets = []  # [terms, used entries, index arrays]
-        for j in range(cols.shape[0]):
-            idx = (owner[j] * n * n + cols[j][:, None] * n + cols[j][None, :]).ravel()
-            for sub in subsets:
-                if sub[1].isdisjoint(idx.tolist()):
-                    sub[0].append(j)
-                    sub[1].update(idx.tolist())
-                    sub[2].append(idx)
-                    break
-            else:
-                subsets.append([[j], set(idx.tolist()), [idx]])
-        plan.extend((b, np.array(terms), np.concatenate(idx)) for terms, _, idx in subsets)
-    return plan
+    to_sparse.sum_duplicates()  # canonical: sorted entries, an entry's two halves on the diagonal as one
+    u = unique % (n * n)
+    positions = which * n * n + (u % n) * n + u // n
+    return indices, indptr, bounds, to_sparse, positions
 
 
 def _normalised(m, c, g, poses):
@@ -169,6 +143,23 @@ def _normalised(m, c, g, poses):
     C = C if C.ndim == 4 else C[None]
     V = V if V.ndim == 4 else V[None]
     return C, cols, V, np.full(cols.shape[0], m)
+
+
+def _entry_values(terms: list, poses: int) -> np.ndarray:
+    """The entries of the blocks ``V^T C V`` of all (normalised) terms, in order, as rows of an (E, poses) array.
+
+    A batch's blocks (P', g, c, c) are written as soon as they are formed (P' = 1 broadcast
+    over the poses): a smaller peak of memory, as fresh pages for large temporaries cost
+    more than the products here.
+    """
+    values = np.empty((sum(cols.size * cols.shape[1] for _, cols, _, _ in terms), poses))
+    start = 0
+    for C, _, V, _ in terms:
+        B = np.swapaxes(V, -1, -2) @ C @ V  # (P', g, c, c)
+        size = B[0].size
+        values[start:start + size] = B.reshape(B.shape[0], size).T
+        start += size
+    return values
 
 
 def assemble_many(terms, n: int, count: int, dense: bool = False, poses: int | None = None):
@@ -195,30 +186,22 @@ def assemble_many(terms, n: int, count: int, dense: bool = False, poses: int | N
         (poses, count, n, n) if ``dense``, else a list (per pose) of lists of matrices.
     """
     P = 1 if poses is None else int(poses)
-    col_sets, owners, blocks = [], [], []
-    for m, c, g in terms:
-        C, cols, V, owner = _normalised(m, c, g, poses)
-        blocks.append(np.swapaxes(V, -1, -2) @ C @ V)  # (P', g, c, c)
-        col_sets.append(cols)
-        owners.append(owner)
-    if dense:
-        # every block symmetrised and added in place (exact symmetry)
-        out = np.zeros((P, count * n * n))
-        sym = [0.5 * (B + np.swapaxes(B, -1, -2)) for B in blocks]
-        for b, members, idx in _dense_plan(n, col_sets, owners):
-            part = sym[b][:, members]
-            if part.shape[0] != P:  # a term shared by all poses of a batch
-                part = np.broadcast_to(part, (P,) + part.shape[1:])
-            out[:, idx] += part.reshape(P, -1)
-        out = out.reshape(P, count, n, n)
-        return list(out[0]) if poses is None else out
-    if not blocks:
+    terms = [_normalised(m, c, g, poses) for m, c, g in terms]
+    if not terms:
+        if dense:
+            out = np.zeros((P, count, n, n))
+            return list(out[0]) if poses is None else out
         empty = [sp.csc_matrix((n, n)) for _ in range(count)]
         return empty if poses is None else [list(empty) for _ in range(P)]
-    indices, indptr, bounds, to_sparse = _pattern(n, count, col_sets, owners)
-    values = np.concatenate([np.broadcast_to(B.reshape(B.shape[0], -1), (P, B[0].size)) for B in blocks], axis=1)
-    data = (to_sparse @ values.T).T
-    out = [[sp.csc_matrix((data[p, bounds[m]:bounds[m + 1]], indices[m], indptr[m]), shape=(n, n))
+    # all block entries of all poses summed (and symmetrised) by one sparse product, poses as its columns
+    indices, indptr, bounds, to_sparse, positions = _pattern(n, count, [t[1] for t in terms], [t[3] for t in terms])
+    data = to_sparse @ _entry_values(terms, P)  # (slots, P)
+    if dense:
+        out = np.zeros((P, count * n * n))
+        out[:, positions] = data.T
+        out = out.reshape(P, count, n, n)
+        return list(out[0]) if poses is None else out
+    out = [[sp.csc_matrix((data[bounds[m]:bounds[m + 1], p], indices[m], indptr[m]), shape=(n, n))
             for m in range(count)] for p in range(P)]
     return out[0] if poses is None else out
 
@@ -351,7 +334,9 @@ def batched_terms(model, data, geometry=None) -> list:
     terms = []
     for group in plan.groups:
         g, m = len(group.keys), 3 * group.vectors
-        V = flat[..., group.value_index]  # (..., g, k, c): world DOFs of the rod from the coordinates
+        # (..., g, k, c): world DOFs of the rod from the coordinates; take keeps each rod's map contiguous (a
+        # fancy index over a pose axis puts the poses innermost, and the small products would not use BLAS)
+        V = np.take(flat, group.value_index, axis=-1)
         # into rod axes: D^T V with D = diag(R, R, ..., I) (Eqs. 19-21), so the local matrices serve as they are
         Rt = np.swapaxes(frames[..., group.frame_index, :, :], -1, -2)[..., None, :, :]
         V[..., :m, :] = (Rt @ V[..., :m, :].reshape(batch + (g, group.vectors, 3, -1))).reshape(batch + (g, m, -1))

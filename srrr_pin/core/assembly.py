@@ -11,11 +11,12 @@ springs and masses of the effects.
 How it is computed (the same for every variant): a Gamma is a
 :class:`~srrr_pin.core.coordinates.LocalMap`, its values on the few coordinates it
 touches (a scipy sparse Gamma is accepted too).  Terms with equal shapes are
-stacked and their ``V^T C V`` computed in one batched product; the blocks are
-summed into the global matrix through a sparsity pattern that depends only on
-which coordinates each term touches, so it is computed once per model and then
-reused at every pose (:data:`PATTERN_CACHE_SIZE` patterns are kept); K, M
-(and H) are assembled in one pass (:func:`assemble_many`).  The
+stacked and their ``V^T C V`` computed in one batched product; the block entries
+(of every pose of a batch at once) are summed and symmetrised into the global
+matrices by one sparse summation matrix that depends only on which coordinates
+each term touches, so it is computed once per model and then reused at every
+pose (:data:`PATTERN_CACHE_SIZE` are kept), for the sparse and the dense form
+alike; K, M (and H) are assembled in one pass (:func:`assemble_many`).  The
 pose-independent structure of the rod maps and the stacked rod matrices are kept
 in ``data.assembly_plan`` (built at the first assembly of a :class:`~srrr_pin.core.model.Data`).
 """

@@ -41,7 +41,9 @@ ACCEPT_BIC = 10.0
 #: Wilcoxon signed-rank test at this normal quantile (2.0: p = 0.023).
 SIGNIFICANCE = 2.0
 #: After the first step, candidates are fitted only if the screen predicts they explain
-#: at least this fraction of the remaining frequency residual.
+#: at least this fraction of the remaining frequency residual.  The first step fits every family:
+#: the scan along one strength path can miss an effect of several parameters (a material's E and
+#: density factors) that a fit finds.
 SCREEN_MIN = 0.05
 #: Pairs of effects are fitted among the PAIR_SOURCES best fitted single candidates of a step.
 PAIR_SOURCES = 4
@@ -457,6 +459,37 @@ def find_unpaired(measured, parameters, elements: int, mac_min: float = UNPAIRED
     return out
 
 
+class Fitter:
+    """The search's fits: each combination of candidates fitted once, then reused.
+
+    A swap or a backward step may ask again for a combination fitted at an earlier
+    step (a swap at step 2 gives back a single candidate of step 1); its fit is reused
+    instead of fitted again from other start values.
+
+    Attributes
+    ----------
+    log : list of (step, Fit)
+        Every fit made, with the step that asked for it first.
+    """
+
+    def __init__(self, problem: Problem, runner: Runner, bar=None):
+        self.problem, self.runner, self.bar = problem, runner, bar
+        self.known = {}  # spec.candidates -> Fit
+        self.log = []
+
+    def __call__(self, jobs, step, label: str | None = None) -> list:
+        """The fits of ``jobs`` (in their order), fitting only the combinations not fitted before."""
+        new = {}  # a combination asked for twice in one batch is fitted from its first start
+        for j in jobs:
+            if j.spec.candidates not in self.known:
+                new.setdefault(j.spec.candidates, j)
+        new = list(new.values())
+        for job, fit in zip(new, self.runner.fits(self.problem, new, _tick(self.bar, len(new), label))):
+            self.known[job.spec.candidates] = fit
+            self.log.append((step, fit))
+        return [self.known[j.spec.candidates] for j in jobs]
+
+
 def _progress_bar():
     from tqdm import tqdm
 
@@ -468,54 +501,50 @@ def _search(problem: Problem, library, max_effects: int, runner: Runner, bar):
     nominal = evaluate(problem, FitJob(Spec()))
     if bar:
         bar.update(1)
-    current, fits, screening, located = nominal, [], [], []
+    fitter = Fitter(problem, runner, bar)
+    current, screening, located = nominal, [], []
     for step in range(1, max_effects + 1):
         if len(current.spec.candidates) >= max_effects:
             break
-        taken, step_fits, scores = _forward_step(problem, library, current, step, max_effects, runner, bar)
+        taken, scores = _forward_step(problem, library, current, step, max_effects, fitter)
         screening.append(scores)
-        fits.extend((step, f) for f in step_fits)
         if taken is None:
             break
         current = taken
         # a whole-rod stiffness factor may stand for a local defect: search its span before going on
-        current, span_fits, found = localise(problem, current, runner,
-                                             lambda jobs: runner.fits(problem, jobs, _tick(bar, len(jobs))), ACCEPT_CV)
-        fits.extend((step, f) for f in span_fits)
+        current, _, found = localise(problem, current, runner, lambda jobs, s=step: fitter(jobs, s), ACCEPT_CV)
         located.extend(found)
-    current = _backward(problem, current, fits, runner)
-    return nominal, current, fits, screening, located
+    current = _backward(current, fitter)
+    return nominal, current, fitter.log, screening, located
 
 
-def _forward_step(problem: Problem, library, current: Fit, step: int, max_effects: int, runner: Runner, bar):
-    """One forward step: (the fit taken or None, every fit tried, the screening scores)."""
+def _forward_step(problem: Problem, library, current: Fit, step: int, max_effects: int, fitter: Fitter):
+    """One forward step: (the fit taken or None, the screening scores)."""
     n_cur = len(current.spec.candidates)
-    scores, starts = screen(problem.measured, current, library, problem.parameters, runner, problem.base)
+    scores, starts = screen(problem.measured, current, library, problem.parameters, fitter.runner, problem.base)
     chosen = choose(scores, library)
     if step > 1:  # the first step fits every family; later ones only what could matter
         chosen = [c for c in chosen if scores[c.name] >= SCREEN_MIN]
     if not chosen:
-        return None, [], scores
+        return None, scores
     # whole families at once, from their start values (see family_blocks)
     blocks = [b for b in family_blocks(library, current.spec) if n_cur + len(b) <= max_effects]
     jobs = [FitJob(current.spec.plus(c), np.concatenate([current.x, starts[c.name]])) for c in chosen]
     jobs += [FitJob(current.spec.plus(*b), np.concatenate([current.x, Spec(b).x0()])) for b in blocks]
-    done = _tick(bar, len(jobs), f"step {step}")
-    step_fits = runner.fits(problem, jobs, done)
+    step_fits = fitter(jobs, step, f"step {step}")
     more = pair_jobs(step_fits, current, max_effects)
     if step > 1:
         more += swap_jobs(chosen, scores, starts, current)
-    step_fits += runner.fits(problem, more, _tick(bar, len(more)))
+    step_fits += fitter(more, step)
     best = simplest_as_good(step_fits)
-    return (best if significantly_better(best, current) else None), step_fits, scores
+    return (best if significantly_better(best, current) else None), scores
 
 
-def _backward(problem: Problem, current: Fit, fits: list, runner: Runner) -> Fit:
+def _backward(current: Fit, fitter: Fitter) -> Fit:
     """Drop any selected effect the others explain as well without it (:func:`not_worse`)."""
     while len(current.spec.candidates) > 1:
         jobs = [FitJob(current.spec.without(k), current.values_without(k)) for k in range(len(current.spec.candidates))]
-        reduced = runner.fits(problem, jobs)
-        fits.extend(("backward", f) for f in reduced)
+        reduced = fitter(jobs, "backward")
         best = min(reduced, key=lambda f: f.cv_score)
         if not not_worse(best, current):
             break

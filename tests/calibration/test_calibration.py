@@ -93,6 +93,9 @@ def test_calibration_finds_the_undeclared_effect(name):
     if families:
         assert after < before / 10
 
+    # no combination is fitted twice (a swap or the backward pass reuses an earlier fit)
+    assert len({f.spec.candidates for _, f in result.fits}) == len(result.fits)
+
     # at the symmetric poses (a truth that keeps the symmetry) two measured modes share one
     # repeated model pair, compared as a subspace; their split gives the noise level
     if all(getattr(e, "limb", "all") == "all" for e in effects):
@@ -188,6 +191,34 @@ def test_paired_gain_needs_the_modes_to_agree():
     assert paired_gain(fit(base), fit(0.8 * base)) > SIGNIFICANCE  # every mode a little better
     assert paired_gain(fit(0.8 * base), fit(base)) < 0  # worse is never significant
     assert paired_gain(fit(base), fit(base)) == 0.0
+
+
+def test_a_combination_asked_for_again_is_fitted_once():
+    """A swap or a backward step that asks for a combination fitted before gets that fit back."""
+    from types import SimpleNamespace
+
+    from srrr_pin.calibration.candidates import Spec, candidate_library
+    from srrr_pin.calibration.identification import FitJob
+    from srrr_pin.calibration.selection import Fitter
+
+    class Runner:
+        def __init__(self):
+            self.asked = []
+
+        def fits(self, problem, jobs, done=None):
+            self.asked.append([j.spec.name for j in jobs])
+            return [SimpleNamespace(spec=j.spec, start=j.start) for j in jobs]
+
+    a, b, c = candidate_library(["joint_compliance"])[:3]
+    runner = Runner()
+    fitter = Fitter(None, runner)
+    ab, ac = Spec((a, b)), Spec((a, c))
+    first = fitter([FitJob(ab, np.zeros(2)), FitJob(ac, np.ones(2)), FitJob(ab, np.ones(2))], 1)
+    assert runner.asked == [[ab.name, ac.name]]  # the repeated combination once, from its first start
+    assert first[0] is first[2] and first[0].start.tolist() == [0.0, 0.0]
+    again = fitter([FitJob(ac, np.zeros(2)), FitJob(Spec((a,)), np.zeros(1))], "backward")
+    assert runner.asked[1] == [Spec((a,)).name] and again[0] is first[1]
+    assert [(step, f.spec.name) for step, f in fitter.log] == [(1, ab.name), (1, ac.name), ("backward", a.name)]
 
 
 def test_scatter_noise_sees_noise_not_a_mode_s_offset():

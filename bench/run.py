@@ -218,7 +218,7 @@ def floor(model, poses, a_ms):
     W, X = np.empty((n, fast.q)), np.empty((n, reduced.n_dof, fast.q))
     with Clock() as c_eig:
         for i, (K, M) in enumerate(pencils):
-            W[i], X[i] = fast._warm(K, M)
+            W[i], X[i] = fast.ritz_pairs(K, M)
     with Clock() as c_cor:
         start = 0
         for A in chunks:

@@ -224,8 +224,22 @@ class FastSolver:
         """Forget the warm start (the next pose is solved densely)."""
         self.history = []
 
-    def _warm(self, K, M):
-        """The Ritz pairs at one pose: warm-started subspace iteration, or a dense solution."""
+    def ritz_pairs(self, K, M):
+        """The Ritz pairs at one pose, before the residual correction: warm-started from the poses solved
+        just before (subspace iteration), or a dense solution at the first pose.
+
+        Parameters
+        ----------
+        K, M : ndarray, shape (n, n)
+            The condensed model's stiffness and mass at the pose.
+
+        Returns
+        -------
+        w : ndarray, shape (q,)
+            Ritz values (rad^2/s^2), ascending.
+        X : ndarray, shape (n, q)
+            Ritz vectors, mass-normalised.
+        """
         w = None
         its = 0
         h = self.history
@@ -274,7 +288,7 @@ class FastSolver:
             W = np.empty((len(batch), self.q))
             X = np.empty((len(batch), self.reduced.n_dof, self.q))
             for i in range(len(batch)):
-                W[i], X[i] = self._warm(A[i, 0], A[i, 1])
+                W[i], X[i] = self.ritz_pairs(A[i, 0], A[i, 1])
             corrected, _, relative = corrected_eigenvalues(W, X, A[:, 2], self.n_modes)
             relative = relative.max(axis=1)
             bad = np.flatnonzero(relative > MAX_CORRECTION)
@@ -308,7 +322,7 @@ class FastSolver:
             return self.frequencies([pose])[0]
         set_pose(self.reduced, self.data, pose)
         K, M, H = assemble_matrices(self.reduced, self.data, ("K", "M", "H"), dense=True)
-        w, X = self._warm(K, M)
+        w, X = self.ritz_pairs(K, M)
         wc, U, relative = corrected_eigenvalues(w, X, H, self.n_modes)
         if relative.max() > MAX_CORRECTION:
             raise FastPathError(f"pose {pose.name}: the residual correction is {100 * relative.max():.2g} % "

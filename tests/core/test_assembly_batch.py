@@ -1,10 +1,9 @@
 """The generic assembler against a plain sum of ``Gamma^T C Gamma`` written without it, for one pose and a batch.
 
-The assembler stacks terms, forms the blocks of the terms that share a map (a rod's K, M and
-H) in shared products and sums every block entry into the matrices through a cached sparse
-summation; the reference here is the definition, term by term, with each map as a dense
-array.  Both forms (sparse, dense) and the batch of poses must give it to round-off and be
-exactly symmetric.
+The assembler stacks terms of equal shapes, forms their blocks ``V^T C V`` in batched products
+and sums every block entry into the matrices through a cached sparse summation; the reference
+here is the definition, term by term, with each map as a dense array.  Both forms (sparse,
+dense) and the batch of poses must give it to round-off and be exactly symmetric.
 """
 
 import warnings

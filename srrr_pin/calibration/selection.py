@@ -217,8 +217,8 @@ class CalibrationResult:
         The model with no effect (the "before").
     selected : Fit
         The chosen model (``nominal`` when no effect is needed).
-    fits : list of (int, Fit)
-        Every candidate fitted, with the step it was tried at.
+    fits : list of (int or 'backward', Fit)
+        Every combination fitted, once, with the step that first asked for it (:class:`Fitter`).
     screening : list of dict
         Per step: candidate name -> predicted chi^2 reduction.
     noise : dict

@@ -226,7 +226,8 @@ class FastSolver:
 
     def ritz_pairs(self, K, M):
         """The Ritz pairs at one pose, before the residual correction: warm-started from the poses solved
-        just before (subspace iteration), or a dense solution at the first pose.
+        just before (subspace iteration), or a dense solution at the first pose.  They become the start of
+        the next pose's (the solver's history), and the iterations are counted in ``iterations``.
 
         Parameters
         ----------

@@ -22,7 +22,7 @@ from ..core.kinematics import stack_geometries
 from ..core.modal import frequencies_hz, margin_for, solve_eigen
 from ..core.model import build_model, set_pose
 from ..core.parameters import Parameters
-from ..correlation.pairing import group_bases, pair_modes
+from ..correlation.pairing import group_bases, mask_classes, pair_modes
 from .candidates import Spec
 
 
@@ -104,9 +104,8 @@ def pose_residual(freq, shapes, f_model, A_model, pairing):
     shape_res, macs = [], np.full(len(freq), np.nan)
     masks = ~np.isnan(shapes)
     bases = {}  # the paired groups' bases, one stacked QR per sensor mask (group_bases)
-    for key in {masks[j].tobytes() for j in range(len(freq)) if masks[j].any()}:
-        rows = [j for j in range(len(freq)) if masks[j].tobytes() == key]
-        for j, Q in zip(rows, group_bases(A_model[masks[rows[0]]], [pairing.groups[j] for j in rows])):
+    for rows, columns in mask_classes(masks):
+        for j, Q in zip(rows, group_bases(A_model[columns], [pairing.groups[j] for j in rows])):
             bases[j] = Q
     for j in range(len(pairing.groups)):
         if j not in bases:
@@ -384,17 +383,26 @@ class Evaluator:
         return np.vstack(rows) if rows else np.zeros((0, 0))
 
     def _jacobian_part(self, x, name, pr, derivs) -> dict:
-        """One pose's unweighted frequency rows (m, p) and its eigenvector derivatives (:meth:`jacobian_from`)."""
+        """One pose's unweighted frequency rows (m, p) and its shape derivatives at the sensors (:meth:`jacobian_from`)."""
         w, st = self.poses[name], self.modal(x, [name])[name]
         group_of = {k: g for g in pr.groups for k in g}
         idx = sorted(group_of)
         pos = {k: i for i, k in enumerate(idx)}
         Phi, lam = st.Phi, st.lam
         Phi_k = Phi[:, idx]
-        # all parameters at once: P[i] = Phi^T dK_i Phi_k, Q[i] = Phi^T dM_i Phi_k, shape (p, n, m)
+        # per parameter P[i] = Phi^T dK_i Phi_k, Q[i] = Phi^T dM_i Phi_k, shape (p, n, m); an effect changes a
+        # few coordinates only (a joint's, a rod's), so the products run over the rows it touches
         D = np.asarray(derivs)  # (p, 2, n, n); no copy of derivative_matrices_many's
-        P = Phi.T @ (D[:, 0] @ Phi_k)
-        Q = Phi.T @ (D[:, 1] @ Phi_k)
+        P = np.empty((D.shape[0], Phi.shape[1], len(idx)))
+        Q = np.empty_like(P)
+        for i, (dK, dM) in enumerate(D):
+            rows = np.flatnonzero(np.any(dK != 0, axis=0) | np.any(dM != 0, axis=0))  # symmetric: the columns too
+            if 2 * rows.size > Phi.shape[0]:
+                P[i], Q[i] = Phi.T @ (dK @ Phi_k), Phi.T @ (dM @ Phi_k)
+                continue
+            block = np.ix_(rows, rows)
+            Phi_r, Phi_kr = Phi[rows], Phi_k[rows]
+            P[i], Q[i] = Phi_r.T @ (dK[block] @ Phi_kr), Phi_r.T @ (dM[block] @ Phi_kr)
         lam_k = lam[idx]
         F = P - lam_k * Q
         cols = np.arange(len(idx))
@@ -407,12 +415,13 @@ class Evaluator:
             outside[list(group_of[k]), c] = False
         coef = np.divide(F, gap, out=np.zeros_like(F), where=outside)
         coef[:, idx, cols] = -0.5 * Q[:, idx, cols]
-        dphi = Phi @ coef  # (p, n, m)
+        dA = None if w.shapes is None else st.A @ coef  # (p, L, m): d(S phi_k) / dz_i, at the sensors
         df = dlam / (8 * np.pi**2 * np.maximum(st.f[idx], 1e-12))
         freq = np.array([df[:, pos[k]] / w.freq[j] for j, k in enumerate(pr.index)])
-        for a in (freq, dphi):
-            a.setflags(write=False)
-        return {"freq": freq, "dphi": dphi, "pos": pos, "shapes": None, "n": len(derivs)}
+        for a in (freq, dA):
+            if a is not None:
+                a.setflags(write=False)
+        return {"freq": freq, "dA": dA, "pos": pos, "shapes": None, "n": len(derivs)}
 
     def _weighted(self, x, name, pr, part: dict, weights: Weights) -> list:
         """One pose's Jacobian rows, weighted: frequencies, then each shape (computed once, when first asked)."""
@@ -421,7 +430,7 @@ class Evaluator:
         if w.shapes is None or not weights.use_shapes:
             return rows
         if part["shapes"] is None:
-            st, dphi, pos = self.modal(x, [name])[name], part["dphi"], part["pos"]
+            st, dA_all, pos = self.modal(x, [name])[name], part["dA"], part["pos"]
             blocks = []
             for j, g in enumerate(pr.groups):
                 mask = ~np.isnan(w.shapes[j])
@@ -432,7 +441,7 @@ class Evaluator:
                 Apinv = np.linalg.pinv(A)
                 I_P = np.eye(A.shape[0]) - A @ Apinv
                 a_psi, r_perp = Apinv @ psi, I_P @ psi
-                dA = w.S[mask] @ dphi[:, :, [pos[k] for k in g]]  # (p, L, g), every parameter at once
+                dA = dA_all[:, mask][:, :, [pos[k] for k in g]]  # (p, L, g), every parameter at once
                 # r = (I - P) psi, dP = (I - P) dA A+ + (A+)^T dA^T (I - P)
                 J = -(I_P @ (dA @ a_psi).T + Apinv.T @ (np.swapaxes(dA, 1, 2) @ r_perp).T)
                 J.setflags(write=False)

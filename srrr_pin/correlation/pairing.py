@@ -63,29 +63,64 @@ def group_macs(meas_shapes, model_shapes, groups) -> np.ndarray:
     m = meas_shapes.shape[0]
     out = np.full((m, len(groups)), np.nan)
     masks = ~np.isnan(meas_shapes)
-    for key in {tuple(row) for row in masks if row.any()}:
-        mask = np.array(key)
-        rows = [j for j in range(m) if tuple(masks[j]) == key]
-        psi = meas_shapes[np.ix_(rows, np.flatnonzero(mask))]
+    for rows, mask in mask_classes(masks):
+        psi = meas_shapes[np.ix_(rows, mask)]
         psi = psi / np.linalg.norm(psi, axis=1, keepdims=True)
-        A = model_shapes[mask]
-        for c, q in zip(range(len(groups)), group_bases(A, groups)):
-            out[rows, c] = np.sum((psi @ q) ** 2, axis=1)
+        for members, Q in stacked_group_bases(model_shapes[mask], groups):
+            # (groups of one size, measured modes): |Q^T psi|^2 for every pair at once
+            out[np.ix_(rows, members)] = np.sum((psi @ Q) ** 2, axis=2).T
+    return out
+
+
+def mask_classes(masks) -> list:
+    """The measured modes that share one sensor mask, per mask: ``[(rows, columns), ...]``.
+
+    Parameters
+    ----------
+    masks : ndarray of bool, shape (m, L)
+        Per measured mode, which of the L sensor components were measured.
+
+    Returns
+    -------
+    list of (ndarray of int, ndarray of int)
+        The modes (row indices) of each distinct non-empty mask and its measured components, in
+        the order of each mask's first mode.
+    """
+    classes: dict = {}
+    for j, row in enumerate(masks):
+        if row.any():
+            classes.setdefault(row.tobytes(), []).append(j)
+    return [(np.array(rows), np.flatnonzero(masks[rows[0]])) for rows in classes.values()]
+
+
+def stacked_group_bases(A, groups) -> list:
+    """Orthonormal bases (QR) of the columns ``A[:, g]`` of the groups, one stack per group size.
+
+    Returns
+    -------
+    list of (list of int, ndarray)
+        Per group size s: the positions of its groups in ``groups`` and their bases, shape (G, L, s).
+    """
+    by_size: dict = {}
+    for c, g in enumerate(groups):
+        by_size.setdefault(len(g), []).append(c)
+    out = []
+    for size, members in by_size.items():
+        B = np.moveaxis(A[:, np.array([groups[c] for c in members])], 0, 1)  # (L, G, s) -> (G, L, s)
+        if size == 1:  # a single column's basis is the column normalised (QR's sign does not change a projection)
+            out.append((members, B / np.linalg.norm(B, axis=1, keepdims=True)))
+        else:
+            out.append((members, np.linalg.qr(B)[0]))
     return out
 
 
 def group_bases(A, groups) -> list:
     """An orthonormal basis (QR) of the columns ``A[:, g]`` of each group ``g``, in order.
 
-    The groups of one size are factorised as one stack (``numpy.linalg.qr`` factorises each
-    matrix of a stack as it would alone: the same bases, one call instead of one per group).
+    The groups of one size are factorised as one stack (:func:`stacked_group_bases`).
     """
     out = [None] * len(groups)
-    by_size: dict = {}
-    for c, g in enumerate(groups):
-        by_size.setdefault(len(g), []).append(c)
-    for members in by_size.values():
-        Q, _ = np.linalg.qr(np.stack([A[:, list(groups[c])] for c in members]))
+    for members, Q in stacked_group_bases(A, groups):
         for i, c in enumerate(members):
             out[c] = Q[i]
     return out
@@ -138,7 +173,7 @@ def pair_modes(meas_freq, model_freq, meas_shapes=None, model_shapes=None,
     cost = log_ratio**2
     if meas_shapes is not None and model_shapes is not None:
         mac = group_macs(meas_shapes, model_shapes, groups)  # (m, n_groups), nan where no shape
-        column = np.array([groups.index(group_of[k]) for k in range(K)])
+        column = np.array([c for c, g in enumerate(groups) for _ in g])  # groups are consecutive, in order
         for j in range(m):
             if not np.isnan(mac[j]).all():
                 cost[j] = (log_ratio[j] / FREQUENCY_SCALE) ** 2 + 1.0 - mac[j, column]

@@ -169,12 +169,17 @@ def _lru_get(cache: OrderedDict, key, build, size: int):
 
 @dataclass
 class ModalState:
-    """Full eigen solution of a pose: lam (n,), Phi (n, n), f (n,) Hz, A = S Phi (L, n)."""
+    """Eigen solution of a pose: lam (k,), Phi (n, k), f (k,) Hz, A = S Phi (L, k).
+
+    ``complete``: all k = n modes (the shape Jacobian's modal expansion needs them);
+    otherwise the lowest k = :attr:`PoseWork.n_model`, all that pairing and residuals use.
+    """
 
     lam: np.ndarray
     Phi: np.ndarray
     f: np.ndarray
     A: np.ndarray
+    complete: bool = True
 
     def __post_init__(self):
         for a in (self.lam, self.Phi, self.f, self.A):  # kept by the evaluator and shared: never changed
@@ -274,23 +279,31 @@ class Evaluator:
             self._geometries[key] = stack_geometries(self.poses[n].data.geometry for n in key)
         return self._geometries[key]
 
-    def modal(self, x, names=None) -> dict:
-        """Full eigen solutions at ``x`` for poses ``names`` (default: all), solved once per point and pose."""
+    def modal(self, x, names=None, complete: bool = True) -> dict:
+        """Eigen solutions at ``x`` for poses ``names`` (default: all), solved once per point and pose.
+
+        ``complete=False`` accepts the lowest modes only (:class:`ModalState`): half the cost
+        of every mode, and all that pairing, residuals and frequency rows of the Jacobian use.
+        """
         point = self._point(x)
         names = list(names or self.poses)
-        missing = [n for n in names if n not in point.states]
+        missing = [n for n in names if n not in point.states or (complete and not point.states[n].complete)]
         if missing:
             for name, (K, M) in zip(missing, self.matrices_many(x, missing)):
-                lam, Phi = solve_eigen(K, M, solver="dense")
+                w = self.poses[name]
+                lam, Phi = solve_eigen(K, M, None if complete else w.n_model, solver="dense")
                 lam = np.clip(lam, 0.0, None)
-                point.states[name] = ModalState(lam, Phi, frequencies_hz(lam), self.poses[name].S @ Phi)
+                point.states[name] = ModalState(lam, Phi, frequencies_hz(lam), w.S @ Phi, complete)
         return {name: point.states[name] for name in names}
 
-    def pair(self, x, names=None) -> dict:
-        """Pairing of the measured modes of poses ``names`` (default: all) at ``x`` (kept with the point)."""
+    def pair(self, x, names=None, complete: bool = False) -> dict:
+        """Pairing of the measured modes of poses ``names`` (default: all) at ``x`` (kept with the point).
+
+        ``complete``: solve every mode where the point has no solution yet (a Jacobian with shapes follows).
+        """
         point = self._point(x)
         names = list(names or self.poses)
-        states = self.modal(x, [n for n in names if n not in point.pairing])
+        states = self.modal(x, [n for n in names if n not in point.pairing], complete)
         out = {}
         for name in names:
             if name not in point.pairing:
@@ -302,10 +315,10 @@ class Evaluator:
         return out
 
     # --- residuals -----------------------------------------------------------------------------
-    def parts(self, x, pairing, names=None):
-        """Unweighted residuals per pose: :func:`pose_residual` at ``x``."""
+    def parts(self, x, pairing, names=None, complete: bool = False):
+        """Unweighted residuals per pose: :func:`pose_residual` at ``x`` (``complete``: as :meth:`pair`)."""
         names = list(names or self.poses)
-        states = self.modal(x, names)
+        states = self.modal(x, names, complete)
         out = {}
         for name in names:
             w, st = self.poses[name], states[name]
@@ -313,12 +326,17 @@ class Evaluator:
         return out
 
     def residual(self, z, weights: Weights, pairing=None, names=None) -> np.ndarray:
-        """Weighted residuals at ``z``; ``pairing=None`` pairs the modes at ``z`` itself."""
+        """Weighted residuals at ``z``; ``pairing=None`` pairs the modes at ``z`` itself.
+
+        With shapes every mode is solved (the shape rows of the Jacobian at the point need them), without
+        the lowest only.
+        """
         x = self.spec.to_x(z)
+        complete = weights.use_shapes and self.measured.has_shapes
         if pairing is None:
-            pairing = self.pair(x, names)
+            pairing = self.pair(x, names, complete)
         chunks = []
-        for fr, shape_res, _ in self.parts(x, pairing, names).values():
+        for fr, shape_res, _ in self.parts(x, pairing, names, complete).values():
             chunks.append(fr / weights.sigma_f)
             if weights.use_shapes:
                 chunks.extend(r / weights.sigma_s for r in shape_res if r is not None)
@@ -354,16 +372,24 @@ class Evaluator:
         """Weighted residual Jacobian at ``z`` (d residual / d z), shape (residuals, parameters)."""
         x = self.spec.to_x(z)
         names = list(names or self.poses)
+        shapes = weights.use_shapes and self.measured.has_shapes
         if pairing is None:
-            pairing = self.pair(x, names)
+            pairing = self.pair(x, names, shapes)
         # each pose's unweighted rows depend on that pose's pairing alone, not on the weights: kept with the
-        # point for the next fit stage, the fit's uncertainties and its cross-validation, which come back to it
+        # point for the next fit stage, the fit's uncertainties and its cross-validation, which come back to it;
+        # rows computed for frequencies alone are computed again, whole, when shapes are asked for
         cache = self._point(x).jacobian
-        missing = [n for n in names if (n, pairing[n], fd_step) not in cache]
+
+        def lacking(name) -> bool:
+            part = cache.get((name, pairing[name], fd_step))
+            return part is None or (shapes and self.poses[name].shapes is not None and part["dA"] is None)
+
+        missing = [n for n in names if lacking(n)]
         if missing:
             derivatives = self.derivative_matrices_many(x, missing, fd_step)
             for name in missing:
-                cache[(name, pairing[name], fd_step)] = self._jacobian_part(x, name, pairing[name], derivatives[name])
+                cache[(name, pairing[name], fd_step)] = self._jacobian_part(x, name, pairing[name], derivatives[name],
+                                                                            shapes)
         rows = []
         for name in names:
             rows.extend(self._weighted(x, name, pairing[name], cache[(name, pairing[name], fd_step)], weights))
@@ -378,32 +404,45 @@ class Evaluator:
         """
         rows = []
         for name in names:
-            part = self._jacobian_part(x, name, pairing[name], derivatives[name])
+            part = self._jacobian_part(x, name, pairing[name], derivatives[name], weights.use_shapes)
             rows.extend(self._weighted(x, name, pairing[name], part, weights))
         return np.vstack(rows) if rows else np.zeros((0, 0))
 
-    def _jacobian_part(self, x, name, pr, derivs) -> dict:
-        """One pose's unweighted frequency rows (m, p) and its shape derivatives at the sensors (:meth:`jacobian_from`)."""
-        w, st = self.poses[name], self.modal(x, [name])[name]
+    def _jacobian_part(self, x, name, pr, derivs, shapes: bool = True) -> dict:
+        """One pose's unweighted frequency rows (m, p) and, with ``shapes``, its shape derivatives at the sensors.
+
+        The frequency rows need the paired modes alone (a solution of the lowest modes); the shape
+        derivatives ``dA`` (:meth:`jacobian_from`) need every mode.
+        """
+        w = self.poses[name]
+        shapes = shapes and w.shapes is not None
+        st = self.modal(x, [name], complete=shapes)[name]
         group_of = {k: g for g in pr.groups for k in g}
         idx = sorted(group_of)
         pos = {k: i for i, k in enumerate(idx)}
         Phi, lam = st.Phi, st.lam
         Phi_k = Phi[:, idx]
-        # per parameter P[i] = Phi^T dK_i Phi_k, Q[i] = Phi^T dM_i Phi_k, shape (p, n, m); an effect changes a
-        # few coordinates only (a joint's, a rod's), so the products run over the rows it touches
+        lam_k = lam[idx]
+        # an effect changes a few coordinates only (a joint's, a rod's): the products run over the rows it touches
         D = np.asarray(derivs)  # (p, 2, n, n); no copy of derivative_matrices_many's
+        supports = [np.flatnonzero(np.any(dK != 0, axis=0) | np.any(dM != 0, axis=0)) for dK, dM in D]  # symmetric
+        if not shapes:  # phi_k^T (dK - lam_k dM) phi_k of the paired modes
+            dlam = np.empty((D.shape[0], len(idx)))
+            for i, ((dK, dM), rows) in enumerate(zip(D, supports)):
+                block, Phi_kr = np.ix_(rows, rows), Phi_k[rows]
+                dlam[i] = (np.einsum("ij,ij->j", Phi_kr, dK[block] @ Phi_kr)
+                           - lam_k * np.einsum("ij,ij->j", Phi_kr, dM[block] @ Phi_kr))
+            return self._frequency_part(w, st, pr, idx, pos, dlam, None, len(derivs))
+        # per parameter P[i] = Phi^T dK_i Phi_k, Q[i] = Phi^T dM_i Phi_k, shape (p, n, m)
         P = np.empty((D.shape[0], Phi.shape[1], len(idx)))
         Q = np.empty_like(P)
-        for i, (dK, dM) in enumerate(D):
-            rows = np.flatnonzero(np.any(dK != 0, axis=0) | np.any(dM != 0, axis=0))  # symmetric: the columns too
+        for i, ((dK, dM), rows) in enumerate(zip(D, supports)):
             if 2 * rows.size > Phi.shape[0]:
                 P[i], Q[i] = Phi.T @ (dK @ Phi_k), Phi.T @ (dM @ Phi_k)
                 continue
             block = np.ix_(rows, rows)
             Phi_r, Phi_kr = Phi[rows], Phi_k[rows]
             P[i], Q[i] = Phi_r.T @ (dK[block] @ Phi_kr), Phi_r.T @ (dM[block] @ Phi_kr)
-        lam_k = lam[idx]
         F = P - lam_k * Q
         cols = np.arange(len(idx))
         dlam = F[:, idx, cols]
@@ -415,13 +454,17 @@ class Evaluator:
             outside[list(group_of[k]), c] = False
         coef = np.divide(F, gap, out=np.zeros_like(F), where=outside)
         coef[:, idx, cols] = -0.5 * Q[:, idx, cols]
-        dA = None if w.shapes is None else st.A @ coef  # (p, L, m): d(S phi_k) / dz_i, at the sensors
+        dA = st.A @ coef  # (p, L, m): d(S phi_k) / dz_i, at the sensors
+        dA.setflags(write=False)
+        return self._frequency_part(w, st, pr, idx, pos, dlam, dA, len(derivs))
+
+    @staticmethod
+    def _frequency_part(w, st, pr, idx, pos, dlam, dA, n_params) -> dict:
+        """The part :meth:`_jacobian_part` keeps: frequency rows d(f/f_meas)/dz from ``dlam`` (p, m), and ``dA``."""
         df = dlam / (8 * np.pi**2 * np.maximum(st.f[idx], 1e-12))
         freq = np.array([df[:, pos[k]] / w.freq[j] for j, k in enumerate(pr.index)])
-        for a in (freq, dA):
-            if a is not None:
-                a.setflags(write=False)
-        return {"freq": freq, "dA": dA, "pos": pos, "shapes": None, "n": len(derivs)}
+        freq.setflags(write=False)
+        return {"freq": freq, "dA": dA, "pos": pos, "shapes": None, "n": n_params}
 
     def _weighted(self, x, name, pr, part: dict, weights: Weights) -> list:
         """One pose's Jacobian rows, weighted: frequencies, then each shape (computed once, when first asked)."""
@@ -430,7 +473,7 @@ class Evaluator:
         if w.shapes is None or not weights.use_shapes:
             return rows
         if part["shapes"] is None:
-            st, dA_all, pos = self.modal(x, [name])[name], part["dA"], part["pos"]
+            st, dA_all, pos = self.modal(x, [name], complete=False)[name], part["dA"], part["pos"]
             blocks = []
             for j, g in enumerate(pr.groups):
                 mask = ~np.isnan(w.shapes[j])

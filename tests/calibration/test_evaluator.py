@@ -54,3 +54,30 @@ def test_jacobian_equals_central_differences_of_the_residual(measured, name):
     assert np.all(scale > 0.1)  # every parameter moves the residuals
     err = np.abs(J - J_fd).max(axis=0) / scale
     assert err.max() < 1e-4, f"largest column error {err.max():.2e}"
+
+
+@pytest.mark.parametrize("name", ["joints", "rods_and_payload"])
+def test_frequency_rows_from_the_lowest_modes_equal_those_from_every_mode(measured, name):
+    """Without shapes the evaluator solves the lowest modes only; its frequency rows and residuals are the same."""
+    by_name = {c.name: c for c in candidate_library(None, measured.sensors, None)}
+    spec = Spec(tuple(by_name[n] for n in SPECS[name]))
+    z = spec.to_z(spec.x0()) + 0.2 * np.random.default_rng(2).uniform(-1, 1, len(spec.params))
+    frequencies, everything = Weights(0.003, 0.03, use_shapes=False), Weights(0.003, 0.03)
+    lowest = Evaluator(measured, spec, Parameters(), 2)
+    J_low, r_low = lowest.jacobian(z, frequencies), lowest.residual(z, frequencies)
+    x = spec.to_x(z)
+    states = lowest.modal(x, complete=False)
+    assert all(not s.complete and s.Phi.shape[1] == lowest.poses[n].n_model for n, s in states.items())
+    whole = Evaluator(measured, spec, Parameters(), 2)
+    J_all = whole.jacobian(z, everything)
+    assert J_low.shape == (sum(len(w.freq) for w in whole.poses.values()), len(z))
+    # J_all stacks each pose's frequency rows, then its shape rows: its frequency rows, pose by pose
+    J_all_f = np.vstack([whole.jacobian(z, everything, names=[n])[:len(w.freq)] for n, w in whole.poses.items()])
+    assert np.abs(J_low - J_all_f).max() < 1e-8 * np.abs(J_all_f).max()
+    # the two LAPACK drivers (the lowest modes by bisection, all by divide and conquer) agree to their round-off:
+    # ~1e-11 of a low frequency (eps times the stiffest coordinate's eigenvalue over the mode's)
+    assert np.abs(r_low - whole.residual(z, frequencies)).max() * frequencies.sigma_f < 1e-10
+    # and the shape rows asked for later at the same point are those of a complete solution
+    J_later = lowest.jacobian(z, everything)
+    assert np.abs(J_later - J_all).max() < 1e-8 * np.abs(J_all).max()
+    assert all(s.complete for s in lowest.modal(x, complete=False).values())

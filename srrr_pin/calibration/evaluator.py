@@ -349,24 +349,34 @@ class Evaluator:
     def derivative_matrices_many(self, x, names, fd_step: float) -> dict:
         """:meth:`derivative_matrices` of several poses, one batch per parameter.
 
+        An effect changes a few coordinates only (a joint's, a rod's): each derivative is kept over
+        the coordinates it changes at any of the poses.
+
         Returns
         -------
         dict
-            pose -> ndarray, shape (p, 2, n, n): per parameter ``(dK_i, dM_i)`` (it unpacks as a list of pairs).
+            pose -> list over the parameters of ``(rows, dK_i, dM_i)``: ``rows`` (r,) the coordinates
+            parameter i changes, ``dK_i``, ``dM_i`` (r, r) the derivatives over them.
         """
         z = self.spec.to_z(x)
         model = self.model(x)
         datas = [self.poses[n].data for n in names]
         geometry = self.geometry(names)
         n_dof = model.layout.n
-        out = np.empty((len(names), len(self.spec.params), 2, n_dof, n_dof))
+        out = {n: [] for n in names}
         for i, p in enumerate(self.spec.params):
             h = fd_step if p.log else fd_step * 0.1
             zp = z.copy()
             zp[i] += h
-            D = assemble_differences(model, self.model(self.spec.to_x(zp)), datas, geometry)
-            np.divide(D, h, out=out[:, i])
-        return {n: out[k] for k, n in enumerate(names)}
+            D = assemble_differences(model, self.model(self.spec.to_x(zp)), datas, geometry)  # (P, 2, n, n)
+            rows = np.flatnonzero(np.any(D != 0, axis=(0, 1, 2)))  # the columns changed: symmetric, the rows too
+            if 2 * rows.size > n_dof:  # most coordinates (a material): the whole matrices
+                rows, D = np.arange(n_dof), D / h
+            else:
+                D = D[:, :, rows[:, None], rows[None, :]] / h
+            for k, name in enumerate(names):
+                out[name].append((rows, D[k, 0], D[k, 1]))
+        return out
 
     def jacobian(self, z, weights: Weights, pairing=None, names=None, fd_step: float = 1e-6) -> np.ndarray:
         """Weighted residual Jacobian at ``z`` (d residual / d z), shape (residuals, parameters)."""
@@ -396,7 +406,9 @@ class Evaluator:
         return np.vstack(rows) if rows else np.zeros((0, 0))
 
     def jacobian_from(self, x, weights: Weights, pairing, derivatives: dict, names) -> np.ndarray:
-        """Weighted residual Jacobian for given ``derivatives[pose] = [(dK_i, dM_i), ...]``.
+        """Weighted residual Jacobian for given ``derivatives[pose] = [(rows_i, dK_i, dM_i), ...]``.
+
+        ``dK_i``, ``dM_i`` (r, r) over the coordinates ``rows_i`` (:meth:`derivative_matrices_many`).
 
         Eigenvalue derivatives ``phi^T (dK - lam dM) phi``; eigenvector derivatives by
         the full modal expansion, leaving out the mode's own group (whose rotation does
@@ -423,26 +435,21 @@ class Evaluator:
         Phi, lam = st.Phi, st.lam
         Phi_k = Phi[:, idx]
         lam_k = lam[idx]
-        # an effect changes a few coordinates only (a joint's, a rod's): the products run over the rows it touches
-        D = np.asarray(derivs)  # (p, 2, n, n); no copy of derivative_matrices_many's
-        supports = [np.flatnonzero(np.any(dK != 0, axis=0) | np.any(dM != 0, axis=0)) for dK, dM in D]  # symmetric
+        # the products run over the coordinates each parameter changes (derivative_matrices_many)
+        n_params = len(derivs)
         if not shapes:  # phi_k^T (dK - lam_k dM) phi_k of the paired modes
-            dlam = np.empty((D.shape[0], len(idx)))
-            for i, ((dK, dM), rows) in enumerate(zip(D, supports)):
-                block, Phi_kr = np.ix_(rows, rows), Phi_k[rows]
-                dlam[i] = (np.einsum("ij,ij->j", Phi_kr, dK[block] @ Phi_kr)
-                           - lam_k * np.einsum("ij,ij->j", Phi_kr, dM[block] @ Phi_kr))
-            return self._frequency_part(w, st, pr, idx, pos, dlam, None, len(derivs))
+            dlam = np.empty((n_params, len(idx)))
+            for i, (rows, dK, dM) in enumerate(derivs):
+                Phi_kr = Phi_k[rows]
+                dlam[i] = (np.einsum("ij,ij->j", Phi_kr, dK @ Phi_kr)
+                           - lam_k * np.einsum("ij,ij->j", Phi_kr, dM @ Phi_kr))
+            return self._frequency_part(w, st, pr, idx, pos, dlam, None, n_params)
         # per parameter P[i] = Phi^T dK_i Phi_k, Q[i] = Phi^T dM_i Phi_k, shape (p, n, m)
-        P = np.empty((D.shape[0], Phi.shape[1], len(idx)))
+        P = np.empty((n_params, Phi.shape[1], len(idx)))
         Q = np.empty_like(P)
-        for i, ((dK, dM), rows) in enumerate(zip(D, supports)):
-            if 2 * rows.size > Phi.shape[0]:
-                P[i], Q[i] = Phi.T @ (dK @ Phi_k), Phi.T @ (dM @ Phi_k)
-                continue
-            block = np.ix_(rows, rows)
+        for i, (rows, dK, dM) in enumerate(derivs):
             Phi_r, Phi_kr = Phi[rows], Phi_k[rows]
-            P[i], Q[i] = Phi_r.T @ (dK[block] @ Phi_kr), Phi_r.T @ (dM[block] @ Phi_kr)
+            P[i], Q[i] = Phi_r.T @ (dK @ Phi_kr), Phi_r.T @ (dM @ Phi_kr)
         F = P - lam_k * Q
         cols = np.arange(len(idx))
         dlam = F[:, idx, cols]
@@ -456,7 +463,7 @@ class Evaluator:
         coef[:, idx, cols] = -0.5 * Q[:, idx, cols]
         dA = st.A @ coef  # (p, L, m): d(S phi_k) / dz_i, at the sensors
         dA.setflags(write=False)
-        return self._frequency_part(w, st, pr, idx, pos, dlam, dA, len(derivs))
+        return self._frequency_part(w, st, pr, idx, pos, dlam, dA, n_params)
 
     @staticmethod
     def _frequency_part(w, st, pr, idx, pos, dlam, dA, n_params) -> dict:

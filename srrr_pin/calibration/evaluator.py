@@ -481,22 +481,24 @@ class Evaluator:
             return rows
         if part["shapes"] is None:
             st, dA_all, pos = self.modal(x, [name], complete=False)[name], part["dA"], part["pos"]
-            blocks = []
-            for j, g in enumerate(pr.groups):
-                mask = ~np.isnan(w.shapes[j])
-                if not mask.any():
-                    continue
-                psi = w.shapes[j, mask]
-                A = st.A[mask][:, list(g)]
-                Apinv = np.linalg.pinv(A)
-                I_P = np.eye(A.shape[0]) - A @ Apinv
-                a_psi, r_perp = Apinv @ psi, I_P @ psi
-                dA = dA_all[:, mask][:, :, [pos[k] for k in g]]  # (p, L, g), every parameter at once
-                # r = (I - P) psi, dP = (I - P) dA A+ + (A+)^T dA^T (I - P)
-                J = -(I_P @ (dA @ a_psi).T + Apinv.T @ (np.swapaxes(dA, 1, 2) @ r_perp).T)
-                J.setflags(write=False)
-                blocks.append(J)
-            part["shapes"] = blocks
+            blocks = {}
+            for modes, columns in mask_classes(~np.isnan(w.shapes)):
+                A_mask, dA_mask = st.A[columns], dA_all[:, columns]
+                for j in modes:
+                    g = list(pr.groups[j])
+                    psi, A = w.shapes[j, columns], A_mask[:, g]
+                    # the projector on span(A) from A = Q R: P = Q Q^T, A+ = R^-1 Q^T
+                    Q, R = np.linalg.qr(A)
+                    Apinv = np.linalg.solve(R, Q.T)
+                    a_psi = Apinv @ psi
+                    r_perp = psi - Q @ (Q.T @ psi)
+                    dA = dA_mask[:, :, [pos[k] for k in g]]  # (p, L, g), every parameter at once
+                    # r = (I - P) psi, dP = (I - P) dA A+ + (A+)^T dA^T (I - P)
+                    T = (dA @ a_psi).T  # (L, p)
+                    J = -(T - Q @ (Q.T @ T) + Apinv.T @ (np.swapaxes(dA, 1, 2) @ r_perp).T)
+                    J.setflags(write=False)
+                    blocks[j] = J
+            part["shapes"] = [blocks[j] for j in sorted(blocks)]
         return rows + [J / weights.sigma_s for J in part["shapes"]]
 
     def shape_dofs(self, pairing, name) -> list:

@@ -222,14 +222,15 @@ def test_tolerance_decides_the_groups_of_the_result():
 def test_group_macs_is_subspace_mac_over_the_measured_components():
     A = orthonormal(11, 5)
     rng = np.random.default_rng(12)
-    psi = rng.standard_normal((3, L))
+    psi = rng.standard_normal((5, L))
     psi[0, [1, 4]] = np.nan
     psi[2, :] = np.nan
+    psi[4, [1, 4]] = np.nan  # modes 0 and 4 share a mask, modes 1 and 3 another (mask_classes)
     groups = [(0,), (1, 2), (3, 4)]
     out = group_macs(psi, A, groups)
-    assert out.shape == (3, 3)
+    assert out.shape == (5, 3)
     assert np.all(np.isnan(out[2]))
-    for j in (0, 1):
+    for j in (0, 1, 3, 4):
         ok = ~np.isnan(psi[j])
         for c, g in enumerate(groups):
             expected = mac_module.subspace_mac(psi[j, ok], A[np.ix_(ok, list(g))])[0]

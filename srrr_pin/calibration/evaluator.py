@@ -282,8 +282,9 @@ class Evaluator:
     def modal(self, x, names=None, complete: bool = True) -> dict:
         """Eigen solutions at ``x`` for poses ``names`` (default: all), solved once per point and pose.
 
-        ``complete=False`` accepts the lowest modes only (:class:`ModalState`): half the cost
-        of every mode, and all that pairing, residuals and frequency rows of the Jacobian use.
+        ``complete=False`` accepts the lowest modes only (:class:`ModalState`, by bisection): about two
+        thirds of the cost of every mode at 138 coordinates, and all that pairing, residuals and the
+        frequency rows of the Jacobian use.
         """
         point = self._point(x)
         names = list(names or self.poses)

@@ -94,7 +94,9 @@ def mask_classes(masks) -> list:
 
 
 def stacked_group_bases(A, groups) -> list:
-    """Orthonormal bases (QR) of the columns ``A[:, g]`` of the groups, one stack per group size.
+    """Orthonormal bases of the columns ``A[:, g]`` of the groups, one stack per group size.
+
+    A group of several modes is QR-factorised; a single mode's basis is its column normalised.
 
     Returns
     -------

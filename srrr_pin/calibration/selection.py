@@ -506,7 +506,7 @@ def _search(problem: Problem, library, max_effects: int, runner: Runner, bar):
     for step in range(1, max_effects + 1):
         if len(current.spec.candidates) >= max_effects:
             break
-        taken, scores = _forward_step(problem, library, current, step, max_effects, fitter)
+        taken, scores = _forward_step(library, current, step, max_effects, fitter)
         screening.append(scores)
         if taken is None:
             break
@@ -518,8 +518,9 @@ def _search(problem: Problem, library, max_effects: int, runner: Runner, bar):
     return nominal, current, fitter.log, screening, located
 
 
-def _forward_step(problem: Problem, library, current: Fit, step: int, max_effects: int, fitter: Fitter):
+def _forward_step(library, current: Fit, step: int, max_effects: int, fitter: Fitter):
     """One forward step: (the fit taken or None, the screening scores)."""
+    problem = fitter.problem
     n_cur = len(current.spec.candidates)
     scores, starts = screen(problem.measured, current, library, problem.parameters, fitter.runner, problem.base)
     chosen = choose(scores, library)

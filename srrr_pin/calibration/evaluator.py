@@ -326,6 +326,10 @@ class Evaluator:
             out[name] = pose_residual(w.freq, w.shapes, st.f, st.A, pairing[name])
         return out
 
+    def uses_shapes(self, weights: Weights) -> bool:
+        """Whether residuals at ``weights`` include shapes: then every mode is solved (the shape rows need them)."""
+        return weights.use_shapes and self.measured.has_shapes
+
     def residual(self, z, weights: Weights, pairing=None, names=None) -> np.ndarray:
         """Weighted residuals at ``z``; ``pairing=None`` pairs the modes at ``z`` itself.
 
@@ -333,7 +337,7 @@ class Evaluator:
         the lowest only.
         """
         x = self.spec.to_x(z)
-        complete = weights.use_shapes and self.measured.has_shapes
+        complete = self.uses_shapes(weights)
         if pairing is None:
             pairing = self.pair(x, names, complete)
         chunks = []
@@ -383,7 +387,7 @@ class Evaluator:
         """Weighted residual Jacobian at ``z`` (d residual / d z), shape (residuals, parameters)."""
         x = self.spec.to_x(z)
         names = list(names or self.poses)
-        shapes = weights.use_shapes and self.measured.has_shapes
+        shapes = self.uses_shapes(weights)
         if pairing is None:
             pairing = self.pair(x, names, shapes)
         # each pose's unweighted rows depend on that pose's pairing alone, not on the weights: kept with the

@@ -6,7 +6,8 @@ its calls: the eigen solutions of the fits and of the screening, the derivative 
 the eigenvalue and eigenvector derivatives, the shape rows, the pairing, the residuals,
 the models built and the K, M differences assembled.  Stages nest (the residuals hold
 their eigen solutions, the Jacobian its derivative matrices), so the shares do not add
-up to 100 %.  The wrappers cost about a microsecond a call.  For a before/after, run it
+up to 100 %.  The wrappers cost about 3 microseconds a call (about 0.4 s of the ~140,000 calls
+of a calibration of the example lab).  For a before/after, run it
 in each tree in one command: ``for t in OLD NEW; do PYTHONPATH=$t python $t/bench/stages.py; done``.
 """
 

@@ -202,19 +202,49 @@ def cv_folds(names, n_folds: int = 4) -> list:
     return [names[i::k] for i in range(k)]
 
 
-def bounded_gauss_newton_step(J, r, lower, upper) -> np.ndarray:
-    """The step s minimising ||J s + r|| within ``lower <= s <= upper``, damped where J is blind.
+#: A parameter whose Jacobian column is below this fraction of the largest column is one the data do not see:
+#: a fold refit holds it where the all-pose fit put it (:func:`bounded_gauss_newton_step`).
+UNSEEN_COLUMN = 1e-3
 
-    A parameter the residuals hardly see (an inertia at its lower bound, say) has
-    a near-null column in J; an undamped step would send it to a bound, far from
-    where the full fit put it.  A ridge of 1e-8 of the mean curvature keeps such
-    directions where they are and changes nothing the data determine.
+
+def bounded_gauss_newton_step(J, r, lower, upper) -> np.ndarray:
+    """The step s minimising ||J s + r|| within ``lower <= s <= upper``, held where J is blind.
+
+    A parameter the residuals hardly see (a joint's rotary inertia, say) has a
+    near-null column in J: the step along it is set by the part of r that no other
+    parameter explains, divided by a vanishing curvature, and goes to a bound far
+    from where the full fit put it (measured on the example lab: e^+6.7 for a column
+    at 2e-6 of the largest).  Such parameters, with a column below
+    :data:`UNSEEN_COLUMN` of the largest, are held (step 0); the others are solved
+    with a ridge of 1e-8 of their mean curvature, which changes nothing the data
+    determine.
+
+    Parameters
+    ----------
+    J : ndarray, shape (m, n)
+        Jacobian of the residuals at the all-pose solution (weighted, per unit of z).
+    r : ndarray, shape (m,)
+        Residuals there.
+    lower, upper : ndarray, shape (n,)
+        Bounds of the step (the parameter bounds less the solution).
+
+    Returns
+    -------
+    ndarray, shape (n,)
     """
     n = J.shape[1]
-    ridge = np.sqrt(1e-8 * max(np.mean(np.sum(J**2, axis=0)), 1e-300))
-    A = np.vstack([J, ridge * np.eye(n)])
-    b = np.concatenate([-r, np.zeros(n)])
-    return lsq_linear(A, b, bounds=(np.minimum(lower, 0.0), np.maximum(upper, 0.0)), method="bvls").x
+    step = np.zeros(n)
+    norms = np.sqrt(np.sum(J**2, axis=0))
+    seen = norms >= UNSEEN_COLUMN * max(norms.max(initial=0.0), 1e-300)
+    if not seen.any():
+        return step
+    Js = J[:, seen]
+    ridge = np.sqrt(1e-8 * max(np.mean(np.sum(Js**2, axis=0)), 1e-300))
+    A = np.vstack([Js, ridge * np.eye(Js.shape[1])])
+    b = np.concatenate([-r, np.zeros(Js.shape[1])])
+    lo, hi = np.minimum(lower, 0.0)[seen], np.maximum(upper, 0.0)[seen]
+    step[seen] = lsq_linear(A, b, bounds=(lo, hi), method="bvls").x
+    return step
 
 
 def cross_validate(ev: Evaluator, full: Fit, folds, refit: str = "gauss-newton") -> Metrics:

@@ -136,6 +136,31 @@ def test_cross_validation_step_keeps_undetermined_parameters_and_bounds():
     assert s[1] == pytest.approx(-0.1) and np.all(s >= np.array([-5.0, -0.1, -5.0]) - 1e-12)
 
 
+def test_cross_validation_step_holds_a_parameter_the_data_do_not_see_against_a_misfit():
+    """The example lab's case: a column at 2e-6 of the largest, and a residual no parameter explains."""
+    from srrr_pin.calibration.identification import UNSEEN_COLUMN, bounded_gauss_newton_step
+
+    rng = np.random.default_rng(1)
+    J = rng.normal(size=(40, 3)) * np.array([90.0, 30.0, 90.0 * 2e-6])
+    s_true = np.array([0.2, -0.1, 0.0])
+    # a misfit the seen parameters cannot explain, along what the blind column adds to them
+    misfit = J[:, 2] - J[:, :2] @ np.linalg.lstsq(J[:, :2], J[:, 2], rcond=None)[0]
+    r = -J @ s_true - 3.0 * misfit / np.linalg.norm(misfit)
+    # a ridge alone (the step before the hold) lets the misfit drive the blind parameter a long way
+    n = 3
+    ridge = np.sqrt(1e-8 * np.mean(np.sum(J**2, axis=0)))
+    ridged = np.linalg.lstsq(np.vstack([J, ridge * np.eye(n)]), np.concatenate([-r, np.zeros(n)]), rcond=None)[0]
+    assert ridged[2] > 1.0
+    s = bounded_gauss_newton_step(J, r, np.full(3, -20.0), np.full(3, 20.0))
+    assert s[2] == 0.0
+    assert s[:2] == pytest.approx(s_true[:2], abs=1e-6)
+    # a column just above the threshold is solved, not held
+    J[:, 2] *= 2 * UNSEEN_COLUMN / 2e-6
+    r = -J @ np.array([0.2, -0.1, 0.05])
+    s = bounded_gauss_newton_step(J, r, np.full(3, -20.0), np.full(3, 20.0))
+    assert s == pytest.approx([0.2, -0.1, 0.05], abs=1e-4)  # the ridge's bias: 1e-3 of its weak step
+
+
 def _jittered(data, rel: float, seed: int = 123):
     """The same data with every frequency and shape value moved by ``rel`` relative (round-off sized)."""
     import copy

@@ -149,6 +149,36 @@ def fit_spec(ev: Evaluator, weights: Weights = START_WEIGHTS, names=None, x0=Non
     return _fit_stage(ev, weights, names, x0, max_outer, max_nfev, estimate_noise, n_new)
 
 
+#: A restart of a fit stage that moved every parameter by less than this fraction of its standard deviation
+#: (or by less than 1e-3 in z) has settled: another one would move it by less than the data can tell.
+SETTLED = 0.1
+
+
+def settled(z_move, J) -> bool:
+    """Whether a fit stage's last run moved every parameter by less than it can be told apart.
+
+    Parameters
+    ----------
+    z_move : ndarray, shape (n,)
+        The run's step in the fit's coordinates z (log for log-parameters, m for offsets).
+    J : ndarray, shape (m, n)
+        The weighted residual Jacobian at its end (d residual / d z).
+
+    Returns
+    -------
+    bool
+        Every ``|z_move_i|`` below 1e-3 or below :data:`SETTLED` standard deviations of z_i
+        (``sqrt(diag(pinv(J^T J)))``): a parameter the data hardly see (a joint's rotary
+        inertia) drifts along its flat direction from one noise re-weighting to the next without
+        changing any residual, and is not waited for.
+    """
+    z_move = np.abs(np.asarray(z_move, dtype=float))
+    if not z_move.size or np.all(z_move < 1e-3):
+        return True
+    std = np.sqrt(np.clip(np.diag(np.linalg.pinv(J.T @ J)), 0.0, None))
+    return bool(np.all((z_move < 1e-3) | (z_move < SETTLED * std)))
+
+
 def _fit_stage(ev: Evaluator, weights: Weights, names, x0, max_outer, max_nfev, estimate_noise, n_new) -> Fit:
     names = list(names or ev.poses)
     spec = ev.spec
@@ -171,7 +201,7 @@ def _fit_stage(ev: Evaluator, weights: Weights, names, x0, max_outer, max_nfev, 
                             xtol=1e-6, ftol=1e-6, gtol=1e-8)
         z_new = res.x
         new_pairing = ev.pair(spec.to_x(z_new), names)
-        step = float(np.max(np.abs(z_new - z))) if z.size else 0.0
+        z_move = z_new - z
         z = z_new
         changed = new_pairing != pairing
         pairing = new_pairing
@@ -180,7 +210,7 @@ def _fit_stage(ev: Evaluator, weights: Weights, names, x0, max_outer, max_nfev, 
             weights = noise_weights(ev, spec.to_x(z), pairing, names, len(z), weights)
             changed = (changed or abs(weights.sigma_f / old.sigma_f - 1) > 0.2
                        or abs(weights.sigma_s / old.sigma_s - 1) > 0.2)
-        if not changed and step < 1e-3:
+        if not changed and settled(z_move, res.jac):
             break
     x = spec.to_x(z)
     train = metrics(ev, x, pairing, names)

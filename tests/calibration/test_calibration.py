@@ -161,6 +161,25 @@ def test_cross_validation_step_holds_a_parameter_the_data_do_not_see_against_a_m
     assert s == pytest.approx([0.2, -0.1, 0.05], abs=1e-4)  # the ridge's bias: 1e-3 of its weak step
 
 
+def test_a_fit_stage_settles_when_its_steps_are_below_what_the_data_can_tell():
+    """A restart's step against the parameters' standard deviations from the Jacobian, column by column."""
+    from srrr_pin.calibration.identification import SETTLED, settled
+
+    rng = np.random.default_rng(2)
+    J = rng.normal(size=(40, 2)) * np.array([100.0, 1e-2])  # a well seen parameter and a hardly seen one
+    std = np.sqrt(np.diag(np.linalg.inv(J.T @ J)))
+    assert std[0] < 3e-3 and std[1] > 10.0
+    assert settled([5e-4, 5e-4], J)  # below 1e-3 in z: settled whatever the data see
+    assert settled([5e-4, 0.5 * SETTLED * std[1]], J)  # the hardly seen one drifts by half its threshold
+    assert not settled([5e-4, 2.0 * SETTLED * std[1]], J)
+    assert not settled([max(2e-3, 2.0 * SETTLED * std[0]), 0.0], J)  # the well seen one still moving
+    # the same step of 2e-3 in z: still moving where the data see it well (0.1 std about 1.6e-4, then 1.6e-3),
+    # settled where they see it 100x less well (0.1 std about 1.6e-2)
+    assert not settled([2e-3, 0.0], J)
+    assert not settled([2e-3, 0.0], J * 1e-1)
+    assert settled([2e-3, 0.0], J * 1e-2)
+
+
 def _jittered(data, rel: float, seed: int = 123):
     """The same data with every frequency and shape value moved by ``rel`` relative (round-off sized)."""
     import copy

@@ -154,6 +154,14 @@ def fit_spec(ev: Evaluator, weights: Weights = START_WEIGHTS, names=None, x0=Non
 SETTLED = 0.1
 
 
+def z_standard_deviations(J) -> np.ndarray:
+    """Standard deviations of the fit's coordinates z from its weighted Jacobian J (m, n): shape (n,).
+
+    ``sqrt(diag(pinv(J^T J)))``; a direction the data do not see gets a very large one.
+    """
+    return np.sqrt(np.clip(np.diag(np.linalg.pinv(J.T @ J)), 0.0, None))
+
+
 def settled(z_move, J) -> bool:
     """Whether a fit stage's last run moved every parameter by less than it can be told apart.
 
@@ -168,15 +176,14 @@ def settled(z_move, J) -> bool:
     -------
     bool
         Every ``|z_move_i|`` below 1e-3 or below :data:`SETTLED` standard deviations of z_i
-        (``sqrt(diag(pinv(J^T J)))``): a parameter the data hardly see (a joint's rotary
+        (:func:`z_standard_deviations`): a parameter the data hardly see (a joint's rotary
         inertia) drifts along its flat direction from one noise re-weighting to the next without
         changing any residual, and is not waited for.
     """
     z_move = np.abs(np.asarray(z_move, dtype=float))
     if not z_move.size or np.all(z_move < 1e-3):
-        return True
-    std = np.sqrt(np.clip(np.diag(np.linalg.pinv(J.T @ J)), 0.0, None))
-    return bool(np.all((z_move < 1e-3) | (z_move < SETTLED * std)))
+        return True  # without the pseudo-inverse
+    return bool(np.all((z_move < 1e-3) | (z_move < SETTLED * z_standard_deviations(J))))
 
 
 def _fit_stage(ev: Evaluator, weights: Weights, names, x0, max_outer, max_nfev, estimate_noise, n_new) -> Fit:
@@ -216,9 +223,7 @@ def _fit_stage(ev: Evaluator, weights: Weights, names, x0, max_outer, max_nfev, 
     train = metrics(ev, x, pairing, names)
     std = np.full(len(z), np.nan)
     if len(z):
-        J = ev.jacobian(z, weights, pairing, names, FD_STEP)
-        cov = np.linalg.pinv(J.T @ J)
-        std_z = np.sqrt(np.clip(np.diag(cov), 0, None))
+        std_z = z_standard_deviations(ev.jacobian(z, weights, pairing, names, FD_STEP))
         std = np.array([xi * s if p.log else s for p, xi, s in zip(spec.params, x, std_z)])
     at_bounds = [f"{p.key}{'' if p.index is None else p.index}" for p, zi, a, b in zip(spec.params, z, lo, hi)
                  if min(zi - a, b - zi) < 1e-3 * max(1.0, b - a)]

@@ -129,6 +129,32 @@ def start_values(ev: Evaluator, names, weights: Weights, n_new: int | None = Non
 #: Start weights of a fit: 1 % frequency noise, 3 % shape noise, shapes used.
 START_WEIGHTS = Weights()
 
+#: A least-squares run ends when its last step lowered the weighted sum of squares (chi^2) by less than
+#: this: a hundredth of the selection's margins (``ACCEPT_CV``, ``ACCEPT_BIC``: 10 in the same units).
+FIT_CHI2 = 0.1
+
+
+def run_ftol(chi2_start: float) -> float:
+    """The relative cost tolerance (``ftol``) of a least-squares run that ends once a step gains < :data:`FIT_CHI2`.
+
+    ``least_squares`` stops when a step lowers its cost F = chi^2 / 2 by less than ``ftol * F``;
+    F falls during the run, so ``FIT_CHI2 / chi2_start`` bounds the last step's gain by FIT_CHI2.
+    After the noise levels are estimated from the residuals, chi^2 is about the number of
+    residuals: 2,106 on the example lab (ftol 4.7e-5), 64 on its frequencies alone.
+
+    Parameters
+    ----------
+    chi2_start : float
+        Weighted sum of squares at the run's start point.
+
+    Returns
+    -------
+    float
+        Within [1e-6, 1e-3]: never tighter than a fixed 1e-6 (a start far off, chi^2 of 1e5 and
+        more) nor looser than 1e-3 (a start whose chi^2 is below 100).
+    """
+    return float(np.clip(FIT_CHI2 / max(chi2_start, 1e-300), 1e-6, 1e-3))
+
 
 def fit_spec(ev: Evaluator, weights: Weights = START_WEIGHTS, names=None, x0=None, max_outer: int = 6,
              max_nfev: int | None = None, estimate_noise: bool = True, n_new: int | None = None) -> Fit:
@@ -202,10 +228,11 @@ def _fit_stage(ev: Evaluator, weights: Weights, names, x0, max_outer, max_nfev, 
         weights = noise_weights(ev, spec.to_x(z), pairing, names, len(z), weights)
     for _ in range(max_outer if spec.params else 0):
         # modes are re-paired at every evaluation: they follow their shapes when they cross
+        chi2_start = float(np.sum(ev.residual(z, weights, None, names) ** 2))
         res = least_squares(lambda zz, w=weights: ev.residual(zz, w, None, names), z,
                             jac=lambda zz, w=weights: ev.jacobian(zz, w, None, names, FD_STEP),
                             bounds=(lo, hi), method="trf", x_scale=scale, max_nfev=max_nfev,
-                            xtol=1e-6, ftol=1e-6, gtol=1e-8)
+                            xtol=1e-6, ftol=run_ftol(chi2_start), gtol=1e-8)
         z_new = res.x
         new_pairing = ev.pair(spec.to_x(z_new), names)
         z_move = z_new - z

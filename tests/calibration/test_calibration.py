@@ -180,6 +180,55 @@ def test_a_fit_stage_settles_when_its_steps_are_below_what_the_data_can_tell():
     assert settled([2e-3, 0.0], J * 1e-2)
 
 
+def test_the_fit_tolerance_is_a_tenth_of_a_chi_square_unit():
+    """``run_ftol``: the relative cost tolerance that bounds a run's last gain by FIT_CHI2, within its clips."""
+    from srrr_pin.calibration.identification import FIT_CHI2, run_ftol
+
+    assert FIT_CHI2 == pytest.approx(0.1)
+    assert run_ftol(2106.0) == pytest.approx(0.1 / 2106.0)  # the example lab's residuals with shapes
+    assert run_ftol(64.0) == pytest.approx(1e-3)  # its 64 frequencies alone: capped
+    assert run_ftol(1e7) == pytest.approx(1e-6)  # a start far off: never tighter than before
+    assert run_ftol(0.0) == pytest.approx(1e-3)
+
+
+def test_a_fit_ends_within_a_fraction_of_a_chi_square_unit_of_the_converged_one(monkeypatch):
+    """A fit with the chi^2 tolerance against the same fit converged to ftol = 1e-10, on blind data of two
+    effects: the same parameters within 0.1 standard deviation, the same score within 0.5 (the selection's
+    margins are 10), for fewer function evaluations."""
+    import srrr_pin.calibration.identification as identification
+    from srrr_pin.calibration.candidates import Spec, candidate_library
+    from srrr_pin.calibration.evaluator import Evaluator
+    from srrr_pin.core.parameters import Parameters
+
+    effects, source, _, _ = CASES["two_effects"]
+    data = synthesize(build_model(effects=effects, elements_per_rod=4), TRAIN, seed=5, source=source)
+    by_name = {c.name: c for c in candidate_library(None, data.sensors, None)}
+    spec = Spec((by_name["joint_compliance B (all limbs)"], by_name["joint_mass C (all limbs)"]))
+    calls = []
+    least_squares = identification.least_squares
+
+    def counted(*args, **kwargs):
+        result = least_squares(*args, **kwargs)
+        calls[-1] += result.nfev
+        return result
+
+    def fit(ftol=None):
+        if ftol is not None:
+            monkeypatch.setattr(identification, "run_ftol", lambda chi2: ftol)
+        calls.append(0)
+        ev = Evaluator(data, spec, Parameters(), 2)
+        return identification.fit_spec(ev), ev
+
+    monkeypatch.setattr(identification, "least_squares", counted)
+    quick, ev = fit()
+    tight, _ = fit(1e-10)
+    z_quick, z_tight = spec.to_z(quick.x), spec.to_z(tight.x)
+    std_z = identification.z_standard_deviations(ev.jacobian(z_tight, tight.weights, tight.pairing))
+    assert np.all(np.abs(z_quick - z_tight) < 0.1 * std_z), (z_quick - z_tight) / std_z
+    assert abs(quick.train.log_likelihood_score() - tight.train.log_likelihood_score()) < 0.5
+    assert calls[0] < calls[1], calls
+
+
 def _jittered(data, rel: float, seed: int = 123):
     """The same data with every frequency and shape value moved by ``rel`` relative (round-off sized)."""
     import copy

@@ -141,6 +141,103 @@ POINT_CACHE = 8
 MODEL_CACHE = 64
 
 
+#: A parameter enters K and M linearly when its differences, per unit of it, agree to within this fraction of
+#: the matrices' largest entry (a few round-offs), with the other parameters where they are and moved
+#: (:func:`linear_part`).
+LINEAR_TOL = 1e-12
+#: The steps of that test: in z (log for log-parameters, m for offsets) for the parameter and for the others.
+LINEAR_STEPS = {True: (0.5, -0.5, 0.25), False: (0.02, -0.02, 0.01)}
+
+
+@dataclass(frozen=True)
+class LinearPart:
+    """K and M affine in one parameter x_i: their derivative B_K, B_M per pose, over the coordinates ``rows``.
+
+    Attributes
+    ----------
+    rows : ndarray of int, shape (r,)
+        The coordinates the parameter changes at any pose (all of them for a material).
+    B_K, B_M : dict
+        pose -> ndarray, shape (r, r): dK/dx_i, dM/dx_i (physical units of x_i).
+    """
+
+    rows: np.ndarray
+    B_K: dict
+    B_M: dict
+    whole: bool = False
+
+    def __post_init__(self):
+        object.__setattr__(self, "_ix", np.ix_(self.rows, self.rows))
+
+    def add_to(self, K, M, name, dx: float) -> None:
+        """K += dx B_K, M += dx B_M at pose ``name`` (in place)."""
+        if self.whole:
+            K += dx * self.B_K[name]
+            M += dx * self.B_M[name]
+        else:
+            K[self._ix] += dx * self.B_K[name]
+            M[self._ix] += dx * self.B_M[name]
+
+    def derivative(self, name, dx_dz: float) -> tuple:
+        """(rows, dK/dz, dM/dz) at pose ``name`` for dx_i/dz_i = ``dx_dz``."""
+        return self.rows, dx_dz * self.B_K[name], dx_dz * self.B_M[name]
+
+
+def linear_part(ev, i: int):
+    """Whether K and M are affine in parameter ``i`` of ``ev``'s spec, and then their derivative in it.
+
+    The test: the difference of a step up and of a step down (per unit of x_i) agree, and agree
+    with the step up taken with every other parameter moved; each, times the step, to
+    :data:`LINEAR_TOL` of the largest entry of the reference K (M).  It is made at the first and
+    the last pose (linearity is a property of the effect's terms, not of a pose); B is the step
+    up's difference at every pose.  A
+    spring, a mass, a material factor passes; a payload's offset (its mass matrix is quadratic in
+    it), the payload's mass (its matrix depends on the offset), a rod's EI factor (shear) and the
+    elastic platform's D (its thickness, so its mass) do not.
+
+    Returns
+    -------
+    LinearPart or None
+    """
+    spec, names = ev.spec, list(ev.poses)
+    p = spec.params[i]
+    up, down, others = LINEAR_STEPS[p.log]
+    z = spec.to_z(ev.x_ref)
+    z_moved = z + np.array([LINEAR_STEPS[q.log][2] for q in spec.params])
+    z_moved[i] = z[i]
+    checked = list(dict.fromkeys([names[0], names[-1]]))
+
+    def per_unit(z_from, step, at):
+        z_to = z_from.copy()
+        z_to[i] += step
+        dx = spec.to_x(z_to)[i] - spec.to_x(z_from)[i]
+        D = assemble_differences(ev.model(spec.to_x(z_from)), ev.model(spec.to_x(z_to)),
+                                 [ev.poses[n].data for n in at], ev.geometry(at))
+        return D / dx, abs(dx)
+
+    B, dx = per_unit(z, up, checked)
+    scales = [max(np.abs(getattr(ev.poses[n], a)).max() for n in checked) for a in ("K0", "M0")]
+    for z_from, step in ((z, down), (z_moved, up)):
+        if step is up and len(z) == 1:
+            continue  # no other parameter to move
+        other, _ = per_unit(z_from, step, checked)
+        for m in (0, 1):
+            if dx * np.abs(other[:, m] - B[:, m]).max() > LINEAR_TOL * scales[m]:
+                return None
+    B = per_unit(z, up, names)[0]
+    rows = np.flatnonzero(np.any(B != 0, axis=(0, 1, 2)))
+    whole = 2 * rows.size > ev.model_ref.layout.n
+    if whole:
+        rows = np.arange(ev.model_ref.layout.n)
+    else:
+        B = B[:, :, rows[:, None], rows[None, :]]
+    B_K = {n: B[k, 0] for k, n in enumerate(names)}
+    B_M = {n: B[k, 1] for k, n in enumerate(names)}
+    for a in (*B_K.values(), *B_M.values()):
+        a.setflags(write=False)
+    return LinearPart(rows, B_K, B_M, whole)
+
+
 @dataclass
 class _Point:
     """What an evaluator computed at one parameter point (per pose, filled as asked for)."""
@@ -238,6 +335,7 @@ class Evaluator:
         self._models: OrderedDict = OrderedDict()
         self._points: OrderedDict = OrderedDict()
         self._geometries: dict = {}
+        self._linear = None
         self.model_ref = self.model(self.x_ref)
         self.poses = {}
         for pose in measured.poses:
@@ -264,13 +362,40 @@ class Evaluator:
         return self.matrices_many(x, [name])[0]
 
     def matrices_many(self, x, names) -> list:
-        """:meth:`matrices` of several poses, their differences assembled as one batch."""
-        model = self.model(x)
+        """:meth:`matrices` of several poses, their differences assembled as one batch.
+
+        A spec whose every parameter enters K and M linearly (:meth:`linear_parts`) needs no
+        model at ``x``: K = K_ref + sum_i (x_i - x_ref_i) B_i.
+        """
         works = [self.poses[n] for n in names]
+        x = np.asarray(x, dtype=float)
+        linear = self.linear_parts() if self.spec.params else None
+        if linear is not None and all(part is not None for part in linear):
+            dx = x - self.x_ref
+            if not np.any(dx):
+                return [(w.K0, w.M0) for w in works]
+            out = []
+            for name, w in zip(names, works):
+                K, M = w.K0.copy(), w.M0.copy()
+                for part, d in zip(linear, dx):
+                    if d:
+                        part.add_to(K, M, name, d)
+                out.append((K, M))
+            return out
+        model = self.model(x)
         if model is self.model_ref or model.effects == self.model_ref.effects:
             return [(w.K0, w.M0) for w in works]
         D = assemble_differences(self.model_ref, model, [w.data for w in works], self.geometry(names))
         return [(w.K0 + d[0], w.M0 + d[1]) for w, d in zip(works, D)]
+
+    def linear_parts(self) -> list:
+        """Per parameter of the spec, its :class:`LinearPart` where K and M are affine in it, else None.
+
+        Computed once per evaluator, at its first use (:func:`linear_part`).
+        """
+        if self._linear is None:
+            self._linear = [linear_part(self, i) for i in range(len(self.spec.params))]
+        return self._linear
 
     def geometry(self, names):
         """The geometries of poses ``names`` stacked (:func:`~srrr_pin.core.kinematics.stack_geometries`)."""
@@ -364,12 +489,18 @@ class Evaluator:
             parameter i changes, ``dK_i``, ``dM_i`` (r, r) the derivatives over them.
         """
         z = self.spec.to_z(x)
-        model = self.model(x)
         datas = [self.poses[n].data for n in names]
-        geometry = self.geometry(names)
-        n_dof = model.layout.n
+        linear = self.linear_parts()
+        n_dof = self.model_ref.layout.n
         out = {n: [] for n in names}
         for i, p in enumerate(self.spec.params):
+            if linear[i] is not None:  # exact: dK/dz_i = (dx_i/dz_i) B_i
+                dx_dz = x[i] if p.log else 1.0
+                for name in names:
+                    out[name].append(linear[i].derivative(name, dx_dz))
+                continue
+            model = self.model(x)
+            geometry = self.geometry(names)
             h = fd_step if p.log else fd_step * 0.1
             zp = z.copy()
             zp[i] += h

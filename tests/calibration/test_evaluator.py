@@ -81,3 +81,53 @@ def test_frequency_rows_from_the_lowest_modes_equal_those_from_every_mode(measur
     J_later = lowest.jacobian(z, everything)
     assert np.abs(J_later - J_all).max() < 1e-8 * np.abs(J_all).max()
     assert all(s.complete for s in lowest.modal(x, complete=False).values())
+
+
+def _spec(measured, names):
+    by_name = {c.name: c for c in candidate_library(None, measured.sensors, None)}
+    return Spec(tuple(by_name[n] for n in names))
+
+
+@pytest.mark.parametrize("names, linear", [
+    (SPECS["joints"], [True] * 5),
+    (SPECS["feet_and_sensors"], [True] * 3),
+    (["material"], [True, True]),
+    # a rod's EI factor changes its shear parameter, which both of the material's factors meet
+    (["material", "rod_stiffness AB (all limbs)"], [False] * 3),
+    # the payload's mass matrix is quadratic in its offset, and its mass multiplies that matrix
+    (["payload", "point_mass at every sensor (sensor mass loading)"], [False] * 4 + [True]),
+    # the elastic platform's thickness, so its mass, follows its bending stiffness D
+    (["platform_compliance"], [False]),
+])
+def test_which_parameters_the_matrices_are_linear_in(measured, names, linear):
+    ev = Evaluator(measured, _spec(measured, names), Parameters(), 2)
+    assert [part is not None for part in ev.linear_parts()] == linear
+
+
+def test_a_linear_spec_gives_the_assembled_matrices_and_derivatives_without_a_model_between_points(measured):
+    """K = K_ref + sum (x_i - x_ref_i) B_i and dK/dz_i = x_i B_i are the assembled matrices and their differences."""
+    spec = _spec(measured, SPECS["joints"] + ["material"])
+    ev = Evaluator(measured, spec, Parameters(), 2)
+    assert all(part is not None for part in ev.linear_parts())
+    z = spec.to_z(spec.x0()) + np.random.default_rng(3).uniform(-1, 1, len(spec.params))
+    x, names = spec.to_x(z), list(ev.poses)
+    built = len(ev._models)
+    matrices = ev.matrices_many(x, names)
+    derivatives = ev.derivative_matrices_many(x, names, 1e-6)
+    assert len(ev._models) == built  # no model at x or at its finite-difference neighbours
+    reference = Evaluator(measured, spec, Parameters(), 2)
+    reference._linear = [None] * len(spec.params)  # every parameter differenced, as for a nonlinear effect
+    for (K, M), (K_ref, M_ref) in zip(matrices, reference.matrices_many(x, names)):
+        assert np.abs(K - K_ref).max() < 1e-13 * np.abs(K_ref).max()
+        assert np.abs(M - M_ref).max() < 1e-13 * np.abs(M_ref).max()
+    fd = reference.derivative_matrices_many(x, names, 1e-6)
+    n = ev.model_ref.layout.n
+    for name, (K, M) in zip(names, matrices):
+        for (rows, dK, dM), (rows_fd, dK_fd, dM_fd) in zip(derivatives[name], fd[name]):
+            assert max(np.abs(dK).max(), np.abs(dM).max()) > 0  # (E moves K alone, a mass M alone)
+            for d, d_fd, A in ((dK, dK_fd, K), (dM, dM_fd, M)):
+                full, full_fd = np.zeros((n, n)), np.zeros((n, n))
+                full[np.ix_(rows, rows)], full_fd[np.ix_(rows_fd, rows_fd)] = d, d_fd
+                # a forward difference of step h = 1e-6 in log x is off by h / 2 relative, and by its
+                # round-off, eps |K| / h
+                assert np.abs(full - full_fd).max() <= 2e-6 * np.abs(full).max() + 1e-9 * np.abs(A).max()

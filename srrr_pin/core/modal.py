@@ -48,11 +48,23 @@ def _dense(K, M, n_modes, vectors):
             raise ValueError("a standard eigenproblem is solved whole: n_modes must be None")
         return np.linalg.eigh(Kd) if vectors else (np.linalg.eigvalsh(Kd), None)
     Md = M.toarray() if sp.issparse(M) else np.asarray(M)
+    # a NaN or an inf makes a sum not finite: two sums cost a third of scipy's entry-by-entry check, which
+    # is 3 % of a solution at 138 coordinates (calibration solves some 20,000)
+    if not (np.isfinite(Kd.sum()) and np.isfinite(Md.sum())):
+        _require_finite(Kd, Md)
     if n_modes is None:
-        out = sla.eigh(Kd, Md, driver="gvd", eigvals_only=not vectors)
+        out = sla.eigh(Kd, Md, driver="gvd", eigvals_only=not vectors, check_finite=False)
     else:
-        out = sla.eigh(Kd, Md, subset_by_index=[0, n_modes - 1], driver="gvx", eigvals_only=not vectors)
+        out = sla.eigh(Kd, Md, subset_by_index=[0, n_modes - 1], driver="gvx", eigvals_only=not vectors,
+                       check_finite=False)
     return out if vectors else (out, None)
+
+
+def _require_finite(K, M) -> None:
+    """Refuse matrices with a NaN or an infinite entry (ValueError naming which)."""
+    for name, A in (("K", K), ("M", M)):
+        if not np.all(np.isfinite(A)):
+            raise ValueError(f"solve_eigen: {name} has entries that are not finite (NaN or inf)")
 
 
 def _sparse(K, M, n_modes, vectors):

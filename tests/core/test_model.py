@@ -164,3 +164,14 @@ def test_frequencies_converge_as_t_grows():
     assert np.abs(f[10] / f[40] - 1).max() < 1e-4
     assert np.abs(f[20] - f[40]).max() < np.abs(f[5] - f[10]).max()
     assert f[40][0] == pytest.approx(41.603, abs=0.001)
+
+
+@pytest.mark.parametrize("n_modes", [None, 2])
+@pytest.mark.parametrize("matrix, bad", [("K", np.nan), ("M", np.inf)])
+def test_the_dense_solver_refuses_matrices_that_are_not_finite(n_modes, matrix, bad):
+    """LAPACK's bisection (the lowest modes) returns finite eigenvalues of a matrix holding a NaN: refused first."""
+    K, M = np.diag([3.0, 1.0, 2.0]), np.eye(3)
+    (K if matrix == "K" else M)[0, 1] = bad
+    with pytest.raises(ValueError, match=f"{matrix} has entries that are not finite"):
+        solve_eigen(K, M, n_modes, "dense")
+    assert np.allclose(solve_eigen(np.diag([3.0, 1.0, 2.0]), np.eye(3), n_modes, "dense")[0], [1, 2, 3][:n_modes or 3])

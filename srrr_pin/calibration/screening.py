@@ -1,11 +1,13 @@
 """Screening: every candidate's strength scanned on one cheap superset model.
 
 A t = :data:`SCREEN_ELEMENTS` model holds the current effects and every candidate
-site at a vanishing strength (:func:`~srrr_pin.calibration.candidates.weak_effects`),
-so all candidates share one set of coordinates; each candidate's strength is then
-scanned from weak to strong, K and M updated by
-:func:`~srrr_pin.core.assembly.assemble_differences`, the modes re-paired at every
-point and scored by the weighted residual (:func:`~srrr_pin.calibration.evaluator.pose_residual`).
+site at a vanishing strength (:func:`superset_effects`), so that the candidates share
+one set of coordinates; each candidate's strength is then scanned from weak to strong,
+K and M updated by :func:`~srrr_pin.core.assembly.assemble_differences`, the modes
+re-paired at every point and scored by the weighted residual
+(:func:`~srrr_pin.calibration.evaluator.pose_residual`).  A candidate with coordinates
+of its own (the elastic platform; the sensor masses, :data:`OWN_MODEL`) is assembled
+whole at each point instead.
 """
 
 from __future__ import annotations
@@ -25,6 +27,17 @@ from .evaluator import NO_BASE, Evaluator, pose_residual
 SCREEN_ELEMENTS = 1
 #: Strengths scanned per candidate, from where its effect vanishes towards its far bound.
 SCREEN_STEPS = 7
+#: Families the superset leaves out, their candidates scanned on models of their own.  Sensor masses sit at
+#: the sensors along the rods and each splits its element: with them, the t = 1 superset of the example lab has
+#: 138 coordinates instead of 90, and its every eigen solution costs about twice as much.
+OWN_MODEL = ("point_mass",)
+
+
+def superset_effects(sensors, effects, families) -> tuple:
+    """The superset's records: each candidate site of ``families`` but :data:`OWN_MODEL`'s at a vanishing
+    strength, where ``effects`` (the base model's and the current fit's) leave it free
+    (:func:`~srrr_pin.calibration.candidates.weak_effects`)."""
+    return weak_effects(effects, [f for f in families if f not in OWN_MODEL], sensors)
 
 
 def screen(measured, current, library, parameters, runner=None, base=NO_BASE):
@@ -66,7 +79,7 @@ def screen_chunk(measured, current, library, parameters, families, base_model=NO
     """Scan the candidates of ``library`` on the superset model of all ``families`` (the same for every chunk)."""
     with threadpool_limits(1):
         base = current.effects()
-        weak = weak_effects(base_model.effects + base, families, measured.sensors)
+        weak = superset_effects(measured.sensors, base_model.effects + base, families)
         ev = Evaluator(measured, current.spec, parameters, SCREEN_ELEMENTS, x_ref=current.x, fixed_effects=weak,
                        base=base_model)
         sigma_f, sigma_s = current.sigma_f, current.sigma_s

@@ -159,6 +159,8 @@ class LinearPart:
         The coordinates the parameter changes at any pose (all of them for a material).
     B_K, B_M : dict
         pose -> ndarray, shape (r, r): dK/dx_i, dM/dx_i (physical units of x_i).
+    whole : bool
+        ``rows`` are every coordinate (added whole, without indexing).
     """
 
     rows: np.ndarray
@@ -190,10 +192,10 @@ def linear_part(ev, i: int):
     with the step up taken with every other parameter moved; each, times the step, to
     :data:`LINEAR_TOL` of the largest entry of the reference K (M).  It is made at the first and
     the last pose (linearity is a property of the effect's terms, not of a pose); B is the step
-    up's difference at every pose.  A
-    spring, a mass, a material factor passes; a payload's offset (its mass matrix is quadratic in
-    it), the payload's mass (its matrix depends on the offset), a rod's EI factor (shear) and the
-    elastic platform's D (its thickness, so its mass) do not.
+    up's difference at every pose.  A spring, a mass, a material factor passes; a payload's offset
+    (its mass matrix is quadratic in it), the payload's mass (its matrix depends on the offset), a
+    rod's EI factor (its shear parameter) and the elastic platform's D (its in-plane stiffness
+    follows the equivalent thickness, D^(1/3), and its static condensation D) do not.
 
     Returns
     -------
@@ -201,7 +203,7 @@ def linear_part(ev, i: int):
     """
     spec, names = ev.spec, list(ev.poses)
     p = spec.params[i]
-    up, down, others = LINEAR_STEPS[p.log]
+    up, down, _ = LINEAR_STEPS[p.log]
     z = spec.to_z(ev.x_ref)
     z_moved = z + np.array([LINEAR_STEPS[q.log][2] for q in spec.params])
     z_moved[i] = z[i]
@@ -369,11 +371,11 @@ class Evaluator:
         """
         works = [self.poses[n] for n in names]
         x = np.asarray(x, dtype=float)
-        linear = self.linear_parts() if self.spec.params else None
-        if linear is not None and all(part is not None for part in linear):
+        if np.array_equal(x, self.x_ref):
+            return [(w.K0, w.M0) for w in works]
+        linear = self.linear_parts()
+        if all(part is not None for part in linear):
             dx = x - self.x_ref
-            if not np.any(dx):
-                return [(w.K0, w.M0) for w in works]
             out = []
             for name, w in zip(names, works):
                 K, M = w.K0.copy(), w.M0.copy()

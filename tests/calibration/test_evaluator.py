@@ -96,7 +96,7 @@ def _spec(measured, names):
     (["material", "rod_stiffness AB (all limbs)"], [False] * 3),
     # the payload's mass matrix is quadratic in its offset, and its mass multiplies that matrix
     (["payload", "point_mass at every sensor (sensor mass loading)"], [False] * 4 + [True]),
-    # the elastic platform's thickness, so its mass, follows its bending stiffness D
+    # the elastic platform's in-plane stiffness follows its equivalent thickness, D^(1/3), its static condensation D
     (["platform_compliance"], [False]),
 ])
 def test_which_parameters_the_matrices_are_linear_in(measured, names, linear):

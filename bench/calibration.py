@@ -65,6 +65,12 @@ def opensees_pose(poses) -> tuple:
     return float(np.median(walls)), float(np.median(cpus))
 
 
+def reference_poses(n: int) -> list:
+    """``n`` poses of bench/run.py's grid (its nodal platform mass needs an unrotated platform), spread over it."""
+    xs = parse_range("-0.1:0.1:0.01")
+    return grid_poses(named_pose("paper1"), xs, xs, DEFAULT_Z["paper1"])[::max(1, 441 // n)][:n]
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--workers", type=int, nargs="+", default=[2],
@@ -85,10 +91,7 @@ def main():
     print(f"machine: {platform.machine()}, {os.cpu_count()} cores, load average "
           f"{', '.join(f'{v:.1f}' for v in os.getloadavg())}; data: {what}, {len(data.poses)} poses, "
           f"{data.n_frequencies} frequencies")
-    # the poses of bench/run.py's grid (its nodal platform mass needs an unrotated platform)
-    xs = parse_range("-0.1:0.1:0.01")
-    reference = grid_poses(named_pose("paper1"), xs, xs, DEFAULT_Z["paper1"])[::max(1, 441 // args.opensees_poses)]
-    reference = reference[:args.opensees_poses]
+    reference = reference_poses(args.opensees_poses)
     before = opensees_pose(reference)
     results = {}
     for w in args.workers:

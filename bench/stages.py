@@ -9,6 +9,10 @@ their eigen solutions, the Jacobian its derivative matrices), so the shares do n
 up to 100 %.  The wrappers cost about 3 microseconds a call (about 0.4 s of the ~140,000 calls
 of a calibration of the example lab).  For a before/after, run it
 in each tree in one command: ``for t in OLD NEW; do PYTHONPATH=$t python $t/bench/stages.py; done``.
+
+Last, the floor that the eigen solutions alone set: their CPU time over one OpenSeesPy pose
+solution's (bench/calibration.py's, timed here before and after), halved for the 2 workers of
+``srrr-pin calibrate`` on 2 cores, against issue 13's goal of 2,000 pose solutions.
 """
 
 from __future__ import annotations
@@ -23,6 +27,8 @@ import functools  # noqa: E402
 import time  # noqa: E402
 from collections import Counter  # noqa: E402
 from pathlib import Path  # noqa: E402
+
+from calibration import GOAL, opensees_pose, reference_poses  # noqa: E402  (bench/calibration.py, beside this)
 
 import srrr_pin.calibration.evaluator as evaluator  # noqa: E402
 import srrr_pin.calibration.screening as screening  # noqa: E402
@@ -69,13 +75,19 @@ def main():
     for owner, name, label in STAGES:
         setattr(owner, name, timed(getattr(owner, name), label, seconds, calls))
     data = read_measured(Path(args.data))
+    reference = reference_poses(15)
+    before = opensees_pose(reference)[1]
     start = time.process_time()
     result = calibrate(data, progress=False, workers=1)
     total = time.process_time() - start
+    os_cpu = (before + opensees_pose(reference)[1]) / 2
     print(f"calibrate, one worker: {total:.1f} s CPU; selected {result.selected.spec.name}, "
           f"CV frequency RMS {result.selected.cv.freq_rms_pct:.6f} %, {len(result.fits)} fits")
     for _, _, label in STAGES:
         print(f"  {label:42s} {seconds[label]:7.1f} s {100 * seconds[label] / total:5.1f} %  {calls[label]:7d} calls")
+    eigen = seconds["eigen solutions of the fits"] + seconds["eigen solutions of the screening"]
+    print(f"the eigen solutions alone: {eigen:.1f} s CPU = {eigen / os_cpu:,.0f} OpenSeesPy pose solutions of "
+          f"{1e3 * os_cpu:.1f} ms CPU, {eigen / os_cpu / 2:,.0f} on 2 workers (goal <= {GOAL:,} for all of it)")
 
 
 if __name__ == "__main__":

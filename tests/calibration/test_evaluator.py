@@ -131,3 +131,33 @@ def test_a_linear_spec_gives_the_assembled_matrices_and_derivatives_without_a_mo
                 # a forward difference of step h = 1e-6 in log x is off by h / 2 relative, and by its
                 # round-off, eps |K| / h
                 assert np.abs(full - full_fd).max() <= 2e-6 * np.abs(full).max() + 1e-9 * np.abs(A).max()
+
+
+def test_the_hybrids_arm_springs_and_sensor_masses_on_the_arm_are_linear_and_give_the_assembled_matrices():
+    """With an arm the differences are assembled pose by pose (its point masses move with it): the same test holds."""
+    import warnings
+
+    from srrr_pin import JointCompliance
+    from srrr_pin.arm import ArmSpec, load_arm
+    from srrr_pin.calibration.evaluator import Base
+    from srrr_pin.io.measured import Sensor
+    from srrr_pin.references.synthetic import DEFAULT_SENSORS
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the UR5's shipped wrist inertia
+        arm = load_arm(ArmSpec("ur5"))
+    sensors = (*DEFAULT_SENSORS, Sensor("a1", "arm.tool0", None, (0.0, 0.0, 0.05)))
+    base = Base((JointCompliance("B", 8.0e4),), arm)
+    data = synthesize(base.build(Parameters(), (), 2), [named_pose("paper1")] + workspace_poses(named_pose("paper1"), 1,
+                      seed=4), sensors=sensors, n_modes=8, missing=0.0, seed=5)
+    by_name = {c.name: c for c in candidate_library(None, data.sensors, arm)}
+    spec = Spec((by_name["arm_joint_compliance (all arm joints)"],
+                 by_name["point_mass at every sensor (sensor mass loading)"]))
+    ev = Evaluator(data, spec, Parameters(), 2, base=base)
+    assert all(part is not None for part in ev.linear_parts())
+    reference = Evaluator(data, spec, Parameters(), 2, base=base)
+    reference._linear = [None] * len(spec.params)
+    x, names = spec.to_x(spec.to_z(spec.x0()) + 0.4), list(ev.poses)
+    for (K, M), (K_ref, M_ref) in zip(ev.matrices_many(x, names), reference.matrices_many(x, names)):
+        assert np.abs(K - K_ref).max() < 1e-13 * np.abs(K_ref).max()
+        assert np.abs(M - M_ref).max() < 1e-13 * np.abs(M_ref).max()

@@ -159,21 +159,18 @@ class LinearPart:
         The coordinates the parameter changes at any pose (all of them for a material).
     B_K, B_M : dict
         pose -> ndarray, shape (r, r): dK/dx_i, dM/dx_i (physical units of x_i).
-    whole : bool
-        ``rows`` are every coordinate (added whole, without indexing).
     """
 
     rows: np.ndarray
     B_K: dict
     B_M: dict
-    whole: bool = False
 
     def __post_init__(self):
         object.__setattr__(self, "_ix", np.ix_(self.rows, self.rows))
 
     def add_to(self, K, M, name, dx: float) -> None:
         """K += dx B_K, M += dx B_M at pose ``name`` (in place)."""
-        if self.whole:
+        if len(self.rows) == len(K):  # every coordinate (changed_block): added whole, without indexing
             K += dx * self.B_K[name]
             M += dx * self.B_M[name]
         else:
@@ -226,18 +223,35 @@ def linear_part(ev, i: int):
         for m in (0, 1):
             if dx * np.abs(other[:, m] - B[:, m]).max() > LINEAR_TOL * scales[m]:
                 return None
-    B = per_unit(z, up, names)[0]
-    rows = np.flatnonzero(np.any(B != 0, axis=(0, 1, 2)))
-    whole = 2 * rows.size > ev.model_ref.layout.n
-    if whole:
-        rows = np.arange(ev.model_ref.layout.n)
-    else:
-        B = B[:, :, rows[:, None], rows[None, :]]
+    rows, B = changed_block(per_unit(z, up, names)[0], ev.model_ref.layout.n)
     B_K = {n: B[k, 0] for k, n in enumerate(names)}
     B_M = {n: B[k, 1] for k, n in enumerate(names)}
     for a in (*B_K.values(), *B_M.values()):
         a.setflags(write=False)
-    return LinearPart(rows, B_K, B_M, whole)
+    return LinearPart(rows, B_K, B_M)
+
+
+def changed_block(D, n_dof: int) -> tuple:
+    """The coordinates that the differences ``D`` change at any pose, and ``D`` over them.
+
+    An effect changes a few coordinates only (a joint's, a rod's); when it changes most of them
+    (a material), every coordinate is kept and ``D`` whole.
+
+    Parameters
+    ----------
+    D : ndarray, shape (P, 2, n, n)
+        dK, dM of each pose (symmetric: the columns changed are the rows changed).
+    n_dof : int
+
+    Returns
+    -------
+    rows : ndarray of int, shape (r,)
+    D_rows : ndarray, shape (P, 2, r, r)
+    """
+    rows = np.flatnonzero(np.any(D != 0, axis=(0, 1, 2)))
+    if 2 * rows.size > n_dof:
+        return np.arange(n_dof), D
+    return rows, D[:, :, rows[:, None], rows[None, :]]
 
 
 @dataclass
@@ -507,11 +521,8 @@ class Evaluator:
             zp = z.copy()
             zp[i] += h
             D = assemble_differences(model, self.model(self.spec.to_x(zp)), datas, geometry)  # (P, 2, n, n)
-            rows = np.flatnonzero(np.any(D != 0, axis=(0, 1, 2)))  # the columns changed: symmetric, the rows too
-            if 2 * rows.size > n_dof:  # most coordinates (a material): the whole matrices
-                rows, D = np.arange(n_dof), D / h
-            else:
-                D = D[:, :, rows[:, None], rows[None, :]] / h
+            rows, D = changed_block(D, n_dof)
+            D = D / h
             for k, name in enumerate(names):
                 out[name].append((rows, D[k, 0], D[k, 1]))
         return out

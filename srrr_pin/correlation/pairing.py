@@ -67,8 +67,9 @@ def group_macs(meas_shapes, model_shapes, groups) -> np.ndarray:
         psi = meas_shapes[np.ix_(rows, mask)]
         psi = psi / np.linalg.norm(psi, axis=1, keepdims=True)
         for members, Q in stacked_group_bases(model_shapes[mask], groups):
-            # (groups of one size, measured modes): |Q^T psi|^2 for every pair at once
-            out[np.ix_(rows, members)] = np.sum((psi @ Q) ** 2, axis=2).T
+            # |Q^T psi|^2 for every pair at once: a single mode's basis is a matrix (L, G) of unit columns,
+            # a larger group's a stack (G, L, s)
+            out[np.ix_(rows, members)] = (psi @ Q) ** 2 if Q.ndim == 2 else np.sum((psi @ Q) ** 2, axis=2).T
     return out
 
 
@@ -101,17 +102,19 @@ def stacked_group_bases(A, groups) -> list:
     Returns
     -------
     list of (list of int, ndarray)
-        Per group size s: the positions of its groups in ``groups`` and their bases, shape (G, L, s).
+        Per group size s: the positions of its groups in ``groups`` and their bases, shape (G, L, s);
+        for single modes (s = 1) the unit columns side by side, shape (L, G).
     """
     by_size: dict = {}
     for c, g in enumerate(groups):
         by_size.setdefault(len(g), []).append(c)
     out = []
     for size, members in by_size.items():
-        B = np.moveaxis(A[:, np.array([groups[c] for c in members])], 0, 1)  # (L, G, s) -> (G, L, s)
         if size == 1:  # a single column's basis is the column normalised (QR's sign does not change a projection)
-            out.append((members, B / np.linalg.norm(B, axis=1, keepdims=True)))
+            B = A[:, [groups[c][0] for c in members]]
+            out.append((members, B / np.sqrt(np.einsum("ij,ij->j", B, B))))
         else:
+            B = np.moveaxis(A[:, np.array([groups[c] for c in members])], 0, 1)  # (L, G, s) -> (G, L, s)
             out.append((members, np.linalg.qr(B)[0]))
     return out
 
@@ -124,7 +127,7 @@ def group_bases(A, groups) -> list:
     out = [None] * len(groups)
     for members, Q in stacked_group_bases(A, groups):
         for i, c in enumerate(members):
-            out[c] = Q[i]
+            out[c] = Q[:, i:i + 1] if Q.ndim == 2 else Q[i]
     return out
 
 
@@ -175,15 +178,17 @@ def pair_modes(meas_freq, model_freq, meas_shapes=None, model_shapes=None,
     cost = log_ratio**2
     if meas_shapes is not None and model_shapes is not None:
         mac = group_macs(meas_shapes, model_shapes, groups)  # (m, n_groups), nan where no shape
-        column = np.array([c for c, g in enumerate(groups) for _ in g])  # groups are consecutive, in order
-        for j in range(m):
-            if not np.isnan(mac[j]).all():
-                cost[j] = (log_ratio[j] / FREQUENCY_SCALE) ** 2 + 1.0 - mac[j, column]
+        column = np.repeat(np.arange(len(groups)), [len(g) for g in groups])  # groups are consecutive, in order
+        with_shape = ~np.isnan(mac).all(axis=1)
+        cost[with_shape] = (log_ratio[with_shape] / FREQUENCY_SCALE) ** 2 + 1.0 - mac[with_shape][:, column]
     rows, cols = linear_sum_assignment(cost)
     index = np.empty(m, dtype=int)
     index[rows] = cols
-    # measured modes sharing a model group take its members in ascending frequency
+    # measured modes sharing a model group take its members in ascending frequency (a group of one mode
+    # has one measured mode at most: the assignment is one to one)
     for g in groups:
+        if len(g) == 1:
+            continue
         members = [j for j in range(m) if index[j] in g]
         if len(members) > 1:
             chosen = sorted(index[j] for j in members)

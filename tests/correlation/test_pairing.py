@@ -219,16 +219,16 @@ def test_tolerance_decides_the_groups_of_the_result():
     assert sorted(p.index) == [1, 2]
 
 
-def test_group_macs_is_subspace_mac_over_the_measured_components():
+@pytest.mark.parametrize("groups", [[(0,), (1, 2), (3, 4)], [(0,), (1, 2), (3,), (4,)], [(0,), (1,), (2,), (3,), (4,)]])
+def test_group_macs_is_subspace_mac_over_the_measured_components(groups):
     A = orthonormal(11, 5)
     rng = np.random.default_rng(12)
     psi = rng.standard_normal((5, L))
     psi[0, [1, 4]] = np.nan
     psi[2, :] = np.nan
     psi[4, [1, 4]] = np.nan  # modes 0 and 4 share a mask, modes 1 and 3 another (mask_classes)
-    groups = [(0,), (1, 2), (3, 4)]
     out = group_macs(psi, A, groups)
-    assert out.shape == (5, 3)
+    assert out.shape == (5, len(groups))
     assert np.all(np.isnan(out[2]))
     for j in (0, 1, 3, 4):
         ok = ~np.isnan(psi[j])

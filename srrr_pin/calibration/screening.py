@@ -7,7 +7,7 @@ K and M updated by :func:`~srrr_pin.core.assembly.assemble_differences`, the mod
 re-paired at every point and scored by the weighted residual
 (:func:`~srrr_pin.calibration.evaluator.pose_residual`).  A candidate with coordinates
 of its own (the elastic platform; the sensor masses, :data:`OWN_MODEL`) is assembled
-whole at each point instead.
+whole at its first point and by differences from that model at the others.
 """
 
 from __future__ import annotations
@@ -17,6 +17,7 @@ from threadpoolctl import threadpool_limits
 
 from ..core.assembly import assemble, assemble_differences
 from ..core.interpolation import sensor_matrix
+from ..core.kinematics import stack_geometries
 from ..core.modal import frequencies_hz, solve_eigen
 from ..core.model import set_pose
 from ..correlation.pairing import pair_modes
@@ -86,23 +87,37 @@ def screen_chunk(measured, current, library, parameters, families, base_model=NO
 
         works = list(ev.poses.values())
         geometry = ev.geometry(list(ev.poses))
+        own = {}  # coordinate layout -> a candidate's first model of its own, its poses' K, M, S and geometry
+
+        def own_matrices(model) -> list:
+            """A model with coordinates of its own (the elastic platform, the sensor masses): assembled whole
+            at its layout's first point, by differences from there at the others; [(K, M, S)] per pose."""
+            first = own.get(model.gamma_key)
+            if first is None:
+                datas, out = [], []
+                for w in works:
+                    data = model.createData()
+                    set_pose(model, data, w.data.pose)
+                    K, M = assemble(model, data, dense=True)
+                    datas.append(data)
+                    out.append((K, M, sensor_matrix(model, data, measured.sensors) if w.shapes is not None else None))
+                first = own[model.gamma_key] = (model, datas, out, stack_geometries(d.geometry for d in datas))
+                return out
+            model_0, datas, out, geometry_0 = first
+            D = assemble_differences(model_0, model, datas, geometry_0)
+            return [(K + d[0], M + d[1], S) for (K, M, S), d in zip(out, D)]
 
         def cost(effects) -> float:
             model = base_model.build(parameters, effects, SCREEN_ELEMENTS)
             same = model.gamma_key == ev.model_ref.gamma_key
             if same:  # the poses' differences as one batch
                 D = assemble_differences(ev.model_ref, model, [w.data for w in works], geometry)
+                matrices = [(w.K0 + d[0], w.M0 + d[1], w.S) for w, d in zip(works, D)]
+            else:
+                matrices = own_matrices(model)
             total = 0.0
-            for i, w in enumerate(works):
-                if same:
-                    dK, dM = D[i]
-                    lam, Phi = solve_eigen(w.K0 + dK, w.M0 + dM, w.n_model, "dense")
-                    S = w.S
-                else:  # a candidate with coordinates of its own (the elastic platform): assembled whole
-                    data = model.createData()
-                    set_pose(model, data, w.data.pose)
-                    lam, Phi = solve_eigen(*assemble(model, data, dense=True), w.n_model, "dense")
-                    S = sensor_matrix(model, data, measured.sensors) if w.shapes is not None else None
+            for w, (K, M, S) in zip(works, matrices):
+                lam, Phi = solve_eigen(K, M, w.n_model, "dense")
                 f = frequencies_hz(lam)
                 A = S @ Phi if w.shapes is not None else None
                 fr, shape_res, _ = pose_residual(w.freq, w.shapes, f, A, pair_modes(w.freq, f, w.shapes, A))

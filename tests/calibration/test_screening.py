@@ -47,3 +47,49 @@ def test_the_sensor_masses_scanned_on_their_own_model_rank_first_on_data_they_ma
     assert scores[ranked[0]] > scores[ranked[1]] + 0.1  # seen: 0.53 against 0.35
     # the scan's grid steps by a factor of 4.2 in m: its best point within a factor of 2 of the truth
     assert 0.06 < starts[ranked[0]][0] < 0.24  # seen: 0.095
+
+
+def test_candidates_with_coordinates_of_their_own_are_assembled_whole_once_then_by_differences(monkeypatch):
+    """The elastic platform and the sensor masses: each assembled whole at its first scanned point only,
+    and their scores those of every point assembled whole (within the 1e-6 to which a 1e-17 change of K
+    moves the lowest frequencies of these models)."""
+    from srrr_pin.calibration import screening
+    from srrr_pin.calibration.candidates import flat, scan_values, without_covered
+    from srrr_pin.calibration.evaluator import modes_to_pair, normalise_shapes, pose_residual
+    from srrr_pin.core.assembly import assemble
+    from srrr_pin.core.interpolation import sensor_matrix
+    from srrr_pin.core.modal import frequencies_hz, solve_eigen
+    from srrr_pin.core.model import set_pose
+    from srrr_pin.correlation.pairing import pair_modes
+
+    measured = read_measured(EXAMPLE_LAB)
+    own = ("platform_compliance", "point_mass at every sensor (sensor mass loading)")
+    library = [c for c in candidate_library(None, measured.sensors, None) if c.name in own]
+    nominal = evaluate(Problem(measured, Parameters(), 2, cv_folds([p.name for p in measured.poses], 4)),
+                       FitJob(Spec()))
+    calls = []
+    monkeypatch.setattr(screening, "assemble", lambda *a, **k: calls.append(1) or assemble(*a, **k))
+    scores, _ = screen(measured, nominal, library, Parameters())
+    assert len(calls) == len(own) * len(measured.poses)
+
+    def chi2(effects) -> float:  # every pose assembled whole
+        model = build_model(Parameters(), effects, SCREEN_ELEMENTS)
+        total = 0.0
+        for pose in measured.poses:
+            pm = measured.modes[pose.name]
+            data = model.createData()
+            set_pose(model, data, pose)
+            lam, Phi = solve_eigen(*assemble(model, data, dense=True), modes_to_pair(pm.labels.max(), model.n_dof),
+                                   "dense")
+            f, A = frequencies_hz(lam), sensor_matrix(model, data, measured.sensors) @ Phi
+            psi = normalise_shapes(pm.shapes)
+            fr, shape_res, _ = pose_residual(pm.freq_hz, psi, f, A, pair_modes(pm.freq_hz, f, psi, A))
+            total += np.sum(fr**2) / nominal.sigma_f**2 + sum(r @ r for r in shape_res) / nominal.sigma_s**2
+        return total
+
+    weak = superset_effects(measured.sensors, (), sorted({c.family for c in library}))
+    reference = chi2(weak)
+    for cand in library:
+        best = min(chi2(without_covered(weak, cand.template) + flat((cand.effect(v),)))
+                   for v in scan_values(cand, screening.SCREEN_STEPS))
+        assert scores[cand.name] == pytest.approx(1.0 - best / reference, abs=1e-6)

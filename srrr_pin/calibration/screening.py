@@ -15,13 +15,10 @@ from __future__ import annotations
 import numpy as np
 from threadpoolctl import threadpool_limits
 
-from ..core.assembly import assemble, assemble_differences
-from ..core.interpolation import sensor_matrix
-from ..core.kinematics import stack_geometries
+from ..core.assembly import assemble_differences
 from ..core.modal import frequencies_hz, solve_eigen
-from ..core.model import set_pose
 from ..correlation.pairing import pair_modes
-from .candidates import conflicts, flat, scan_values, weak_effects, without_covered
+from .candidates import Spec, conflicts, flat, scan_values, weak_effects, without_covered
 from .evaluator import NO_BASE, Evaluator, pose_residual
 
 #: Elements per rod of the screening model (t = 1 is within 0.3 % of t = 10: enough to rank).
@@ -85,41 +82,29 @@ def screen_chunk(measured, current, library, parameters, families, base_model=NO
                        base=base_model)
         sigma_f, sigma_s = current.sigma_f, current.sigma_s
 
-        works = list(ev.poses.values())
-        geometry = ev.geometry(list(ev.poses))
-        own = {}  # coordinate layout -> a candidate's first model of its own, its poses' K, M, S and geometry
-
-        def own_matrices(model) -> list:
-            """A model with coordinates of its own (the elastic platform, the sensor masses): assembled whole
-            at its layout's first point, by differences from there at the others; [(K, M, S)] per pose."""
-            first = own.get(model.gamma_key)
-            if first is None:
-                datas, out = [], []
-                for w in works:
-                    data = model.createData()
-                    set_pose(model, data, w.data.pose)
-                    K, M = assemble(model, data, dense=True)
-                    datas.append(data)
-                    out.append((K, M, sensor_matrix(model, data, measured.sensors) if w.shapes is not None else None))
-                first = own[model.gamma_key] = (model, datas, out, stack_geometries(d.geometry for d in datas))
-                return out
-            model_0, datas, out, geometry_0 = first
-            D = assemble_differences(model_0, model, datas, geometry_0)
-            return [(K + d[0], M + d[1], S) for (K, M, S), d in zip(out, D)]
+        names = list(ev.poses)
+        # per coordinate layout, the evaluator whose reference the layout's points are differenced from: the
+        # superset's, and for a candidate with coordinates of its own (the elastic platform, the sensor
+        # masses) one made at its first point
+        layouts = {ev.model_ref.gamma_key: ev}
 
         def cost(effects) -> float:
             model = base_model.build(parameters, effects, SCREEN_ELEMENTS)
-            same = model.gamma_key == ev.model_ref.gamma_key
-            if same:  # the poses' differences as one batch
-                D = assemble_differences(ev.model_ref, model, [w.data for w in works], geometry)
-                matrices = [(w.K0 + d[0], w.M0 + d[1], w.S) for w, d in zip(works, D)]
-            else:
-                matrices = own_matrices(model)
+            ref = layouts.get(model.gamma_key)
+            if ref is None:
+                ref = layouts[model.gamma_key] = Evaluator(measured, Spec(), parameters, SCREEN_ELEMENTS,
+                                                           fixed_effects=effects, base=base_model)
+            works = list(ref.poses.values())
+            if model.effects == ref.model_ref.effects:
+                matrices = [(w.K0, w.M0) for w in works]
+            else:  # the poses' differences as one batch
+                D = assemble_differences(ref.model_ref, model, [w.data for w in works], ref.geometry(names))
+                matrices = [(w.K0 + d[0], w.M0 + d[1]) for w, d in zip(works, D)]
             total = 0.0
-            for w, (K, M, S) in zip(works, matrices):
+            for w, (K, M) in zip(works, matrices):
                 lam, Phi = solve_eigen(K, M, w.n_model, "dense")
                 f = frequencies_hz(lam)
-                A = S @ Phi if w.shapes is not None else None
+                A = w.S @ Phi if w.shapes is not None else None
                 fr, shape_res, _ = pose_residual(w.freq, w.shapes, f, A, pair_modes(w.freq, f, w.shapes, A))
                 total += float(np.sum(fr**2)) / sigma_f**2
                 for r in shape_res:

@@ -53,7 +53,7 @@ def test_candidates_with_coordinates_of_their_own_are_assembled_whole_once_then_
     """The elastic platform and the sensor masses: each assembled whole at its first scanned point only,
     and their scores those of every point assembled whole (within the 1e-6 to which a 1e-17 change of K
     moves the lowest frequencies of these models)."""
-    from srrr_pin.calibration import screening
+    from srrr_pin.calibration import evaluator, screening
     from srrr_pin.calibration.candidates import flat, scan_values, without_covered
     from srrr_pin.calibration.evaluator import modes_to_pair, normalise_shapes, pose_residual
     from srrr_pin.core.assembly import assemble
@@ -68,9 +68,9 @@ def test_candidates_with_coordinates_of_their_own_are_assembled_whole_once_then_
     nominal = evaluate(Problem(measured, Parameters(), 2, cv_folds([p.name for p in measured.poses], 4)),
                        FitJob(Spec()))
     calls = []
-    monkeypatch.setattr(screening, "assemble", lambda *a, **k: calls.append(1) or assemble(*a, **k))
+    monkeypatch.setattr(evaluator, "assemble", lambda *a, **k: calls.append(1) or assemble(*a, **k))
     scores, _ = screen(measured, nominal, library, Parameters())
-    assert len(calls) == len(own) * len(measured.poses)
+    assert len(calls) == (1 + len(own)) * len(measured.poses)  # the superset's reference, then each candidate's
 
     def chi2(effects) -> float:  # every pose assembled whole
         model = build_model(Parameters(), effects, SCREEN_ELEMENTS)

@@ -637,8 +637,13 @@ class Evaluator:
                     g = list(pr.groups[j])
                     psi, A = w.shapes[j, columns], A_mask[:, g]
                     # the projector on span(A) from A = Q R: P = Q Q^T, A+ = R^-1 Q^T
-                    Q, R = np.linalg.qr(A)
-                    Apinv = np.linalg.solve(R, Q.T)
+                    if len(g) == 1:  # Q the unit column, R its norm (most modes: no LAPACK call for a 1 x 1)
+                        norm = np.sqrt(A[:, 0] @ A[:, 0])
+                        Q = A / norm
+                        Apinv = Q.T / norm
+                    else:
+                        Q, R = np.linalg.qr(A)
+                        Apinv = np.linalg.solve(R, Q.T)
                     a_psi = Apinv @ psi
                     r_perp = psi - Q @ (Q.T @ psi)
                     dA = dA_mask[:, :, [pos[k] for k in g]]  # (p, L, g), every parameter at once

@@ -157,13 +157,8 @@ def repeated_groups(freq_hz, rtol: float = 1e-6) -> list:
         raise SrrrPinError("freq_hz must be a 1-D array of finite frequencies")
     if np.any(np.diff(f) < 0):
         raise SrrrPinError("freq_hz must be in ascending order")
-    groups, current = [], [0] if f.size else []
-    for i in range(1, f.size):
-        if f[i] - f[i - 1] <= rtol * max(abs(f[i]), abs(f[i - 1])):
-            current.append(i)
-        else:
-            groups.append(tuple(current))
-            current = [i]
-    if current:
-        groups.append(tuple(current))
-    return groups
+    a = np.abs(f)
+    # a group ends where the next frequency is not equal (called at every evaluation of a calibration)
+    ends = np.flatnonzero(np.diff(f) > rtol * np.maximum(a[1:], a[:-1])) + 1
+    bounds = [0, *ends.tolist(), f.size] if f.size else []
+    return [tuple(range(b0, b1)) for b0, b1 in zip(bounds[:-1], bounds[1:])]

@@ -19,6 +19,7 @@ parameters change).
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -73,8 +74,8 @@ def group_macs(meas_shapes, model_shapes, groups) -> np.ndarray:
     return out
 
 
-def mask_classes(masks) -> list:
-    """The measured modes that share one sensor mask, per mask: ``[(rows, columns), ...]``.
+def mask_classes(masks) -> tuple:
+    """The measured modes that share one sensor mask, per mask: ``((rows, columns), ...)``.
 
     Parameters
     ----------
@@ -83,15 +84,27 @@ def mask_classes(masks) -> list:
 
     Returns
     -------
-    list of (ndarray of int, ndarray of int)
+    tuple of (ndarray of int, ndarray of int)
         The modes (row indices) of each distinct non-empty mask and its measured components, in
-        the order of each mask's first mode.
+        the order of each mask's first mode; read-only arrays, shared between calls with the same masks.
     """
+    masks = np.asarray(masks, dtype=bool)
+    return _mask_classes(masks.shape, masks.tobytes())
+
+
+@functools.lru_cache(maxsize=1024)
+def _mask_classes(shape: tuple, raw: bytes) -> tuple:
+    # a calibration asks again and again for the few masks of its measured poses (a Python loop over rows)
+    masks = np.frombuffer(raw, dtype=bool).reshape(shape)
     classes: dict = {}
     for j, row in enumerate(masks):
         if row.any():
             classes.setdefault(row.tobytes(), []).append(j)
-    return [(np.array(rows), np.flatnonzero(masks[rows[0]])) for rows in classes.values()]
+    out = tuple((np.array(rows), np.flatnonzero(masks[rows[0]])) for rows in classes.values())
+    for rows, columns in out:
+        rows.setflags(write=False)
+        columns.setflags(write=False)
+    return out
 
 
 def stacked_group_bases(A, groups) -> list:

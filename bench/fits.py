@@ -4,7 +4,7 @@ Runs ``calibrate`` on measured data (default: the example lab's training poses) 
 process and logs every ``scipy.optimize.least_squares`` run of every fit stage: its
 parameter count, whether shapes are fitted, and its residual and Jacobian evaluations.
 A fit is a frequency stage then a shape stage; each stage restarts its least squares when
-the noise levels or the pairing change (``identification._fit_stage``), and the restarts'
+the noise levels or the pairing change (``fitting._fit_stage``), and the restarts'
 share of the evaluations is what this prints at the end.  A restart's first evaluation is
 at the point where the run before it ended, which the evaluator has kept: it costs nothing.
 """
@@ -20,7 +20,7 @@ import argparse  # noqa: E402
 import time  # noqa: E402
 from pathlib import Path  # noqa: E402
 
-import srrr_pin.calibration.identification as identification  # noqa: E402
+import srrr_pin.calibration.fit as fitting  # noqa: E402
 from srrr_pin.calibration import calibrate  # noqa: E402
 from srrr_pin.io.measured import read_measured  # noqa: E402
 
@@ -34,7 +34,7 @@ def main():
     args = ap.parse_args()
 
     runs, stages = [], []
-    least_squares, fit_stage = identification.least_squares, identification._fit_stage
+    least_squares, fit_stage = fitting.least_squares, fitting._fit_stage
 
     def logged_least_squares(*a, **k):  # the module's name for it, so every fit stage calls this
         res = least_squares(*a, **k)
@@ -47,7 +47,7 @@ def main():
         stages.append((ev.spec.name, len(fit.x), weights.use_shapes, runs[first:], time.perf_counter() - t))
         return fit
 
-    identification.least_squares, identification._fit_stage = logged_least_squares, logged_stage
+    fitting.least_squares, fitting._fit_stage = logged_least_squares, logged_stage
     t = time.perf_counter()
     result = calibrate(read_measured(args.data), progress=False, workers=1)
     wall = time.perf_counter() - t

@@ -30,6 +30,7 @@ from pathlib import Path  # noqa: E402
 
 from calibration import GOAL, opensees_pose, reference_poses  # noqa: E402  (bench/calibration.py, beside this)
 
+import srrr_pin.calibration.base as base  # noqa: E402
 import srrr_pin.calibration.evaluator as evaluator  # noqa: E402
 import srrr_pin.calibration.screening as screening  # noqa: E402
 from srrr_pin.calibration import calibrate  # noqa: E402
@@ -47,7 +48,7 @@ STAGES = [
     (evaluator, "pair_modes", "pairing (fits)"),
     (screening, "pair_modes", "pairing (screening)"),
     (evaluator, "pose_residual", "residuals"),
-    (evaluator.Base, "build", "models built"),
+    (base.Base, "build", "models built"),
     (evaluator, "assemble_differences", "K, M differences (fits)"),
     (evaluator.Evaluator, "residual", "residual evaluations (all of it)"),
     (evaluator.Evaluator, "jacobian", "Jacobian evaluations (all of it)"),

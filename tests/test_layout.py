@@ -78,7 +78,8 @@ def test_eigen_solvers_are_called_only_from_the_seam():
 
 def test_calibration_is_a_package_along_its_seams():
     modules = {p.stem for p in (PACKAGE / "calibration").glob("*.py")}
-    assert {"candidates", "evaluator", "identification", "screening", "selection", "report"} <= modules
+    assert {"candidates", "evaluator", "fit", "cross_validation", "screening", "search", "pipeline", "report"} <= modules
+    assert "identification" not in modules  # one name, one meaning: srrr_pin.identification is modal identification
 
 
 def test_one_frequency_conversion():
@@ -89,3 +90,82 @@ def test_one_frequency_conversion():
             if "2 * np.pi" in text.replace("2.0", "2") and "sqrt" in text and name != "srrr_pin.core.modal":
                 offenders.append((name, line, text.strip()))
     assert not offenders, offenders
+
+
+#: The layers, lowest first (docs/layout.md): a module imports from its own layer and the layers before it only.
+#: The core (the paper's method) imports nothing of the package but itself and the errors; the arm is handed
+#: to it (``Model.arm``, :class:`srrr_pin.core.model.ArmLike`).  ``srrr_pin`` is the package's own
+#: ``__init__``, the facade of the API, which nothing inside the package imports.
+LAYERS = ["errors", "core", "correlation", "arm", "io", "identification", "references", "calibration", "studies",
+          "visualization", "cli", "srrr_pin"]
+
+
+def _layer(module: str) -> str:
+    """The layer of a dotted name inside srrr_pin: its subpackage or top module; ``srrr_pin`` for the facade."""
+    parts = module.split(".")
+    return parts[1] if len(parts) > 1 and parts[1] in LAYERS else "srrr_pin"
+
+
+def _layer_imports(name: str, path: Path, tree) -> list:
+    """(line, imported srrr_pin name, its layer) of every import in a module (module level or inside functions).
+
+    ``from srrr_pin import errors`` imports the module ``srrr_pin.errors`` (layer errors), ``from srrr_pin import
+    build_model`` the facade (layer srrr_pin).
+    """
+    package = name if path.name == "__init__.py" else name.rsplit(".", 1)[0]
+    out = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = package.split(".")
+                base = base[:len(base) - node.level + 1]
+                target = ".".join(base + ([node.module] if node.module else []))
+            else:
+                target = node.module or ""
+            if target == "srrr_pin":  # names of the package: its modules or the facade's re-exports
+                out.extend((node.lineno, f"srrr_pin.{a.name}", _layer(f"srrr_pin.{a.name}")) for a in node.names)
+            elif target.startswith("srrr_pin."):
+                out.append((node.lineno, target, _layer(target)))
+        elif isinstance(node, ast.Import):
+            out.extend((node.lineno, a.name, _layer(a.name)) for a in node.names
+                       if a.name == "srrr_pin" or a.name.startswith("srrr_pin."))
+    return out
+
+
+def _upward_imports(modules: dict) -> list:
+    """Every import of a layer above the importing module's: (module, line, imported, its layer)."""
+    upward = []
+    for name, (path, tree) in modules.items():
+        own = LAYERS.index(_layer(name))
+        upward.extend((name, line, target, layer) for line, target, layer in _layer_imports(name, path, tree)
+                      if LAYERS.index(layer) > own)
+    return upward
+
+
+def test_every_layer_imports_only_the_layers_below_it():
+    modules = _modules()
+    unknown = sorted({_layer(name) for name in modules} - set(LAYERS))
+    assert not unknown, f"layers missing from LAYERS (place them in the order): {unknown}"
+    assert {_layer(name) for name in modules} == set(LAYERS)  # every layer still exists
+    assert not _upward_imports(modules), "imports of a layer above: " + "; ".join(
+        f"{name}:{line} imports {target} ({layer})" for name, line, target, layer in _upward_imports(modules))
+
+
+def test_the_core_imports_only_itself_and_the_errors():
+    modules = _modules()
+    core = {name: entry for name, entry in modules.items() if _layer(name) == "core"}
+    assert len(core) > 10
+    imported = {target for name, (path, tree) in core.items() for _, target, _ in _layer_imports(name, path, tree)}
+    assert imported and all(t == "srrr_pin.core" or t.startswith(("srrr_pin.core.", "srrr_pin.errors"))
+                            for t in imported), sorted(imported)
+
+
+def test_the_layer_walk_sees_an_import_from_above(tmp_path):
+    """A core module that imports io (at module level or inside a function) is reported, with its line."""
+    text = "from ..errors import ModelFileError\n\ndef f():\n    from ..io.tables import read_json\n"
+    tree = ast.parse(text)
+    path = tmp_path / "damping.py"
+    assert _upward_imports({"srrr_pin.core.damping": (path, tree)}) == [
+        ("srrr_pin.core.damping", 4, "srrr_pin.io.tables", "io")]
+    assert _upward_imports({"srrr_pin.io.tables": (path, ast.parse("from .. import errors, build_model\n"))}) == [
+        ("srrr_pin.io.tables", 1, "srrr_pin.build_model", "srrr_pin")]

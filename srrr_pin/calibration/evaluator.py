@@ -1,16 +1,16 @@
-"""A spec against measured data: the model at the sensors, pairing, residuals, Jacobians, metrics.
+"""A spec against measured data: the model at the sensors, pairing, residuals and their Jacobians.
 
 Per pose the evaluator holds a :class:`~srrr_pin.core.model.Data` with the pose set,
 the sensor matrix S (model coordinates -> sensor displacements) and K, M of a
 reference model; K and M at other parameter values are the reference plus
 :func:`~srrr_pin.core.assembly.assemble_difference` (the exact difference of the
-terms that change).  The weights of the residuals (:class:`Weights`) are an
-argument of every call, never state.
+terms that change), or plus their exact derivative where they are linear in a
+parameter (:mod:`~srrr_pin.calibration.linear`).  The residuals are those of
+:mod:`~srrr_pin.calibration.residuals`, weighted by an argument of every call.
 """
 
 from __future__ import annotations
 
-import math
 from collections import OrderedDict
 from dataclasses import dataclass, field
 
@@ -19,104 +19,14 @@ import numpy as np
 from ..core.assembly import assemble, assemble_differences
 from ..core.interpolation import sensor_matrix
 from ..core.kinematics import stack_geometries
-from ..core.modal import frequencies_hz, margin_for, solve_eigen
-from ..core.model import build_model, set_pose
+from ..core.modal import frequencies_hz, solve_eigen
+from ..core.model import set_pose
 from ..core.parameters import Parameters
-from ..correlation.pairing import group_bases, mask_classes, pair_modes
+from ..correlation.pairing import mask_classes, pair_modes
+from .base import NO_BASE, Base
 from .candidates import Spec
-
-
-@dataclass(frozen=True)
-class Base:
-    """What every model of a calibration holds besides its parameters and the effects identified.
-
-    The base model of ``srrr-pin calibrate --model BASE.json``: its effects (held, not
-    identified) and the hybrid robot's arm (:class:`~srrr_pin.arm.ArmModel`, or None).
-    """
-
-    effects: tuple = ()
-    arm: object = None
-
-    @classmethod
-    def of(cls, model) -> Base:
-        """The base of a :class:`~srrr_pin.core.model.Model` (None: nothing)."""
-        if model is None:
-            return cls()
-        return cls(tuple(model.effects), getattr(model, "arm", None))
-
-    def build(self, parameters, effects, elements: int, mass: str = "consistent", damping=None):
-        """The model with the base's effects, then ``effects``, and its arm (and ``damping``, if given)."""
-        return build_model(parameters, self.effects + tuple(effects), elements, mass, arm=self.arm, damping=damping)
-
-
-#: No base model: the 4SRRR with the stated parameters only.
-NO_BASE = Base()
-
-
-@dataclass(frozen=True)
-class Weights:
-    """How residuals are weighted: the noise levels, and whether shapes count.
-
-    Attributes
-    ----------
-    sigma_f : float
-        Relative frequency noise (1: 100 %).
-    sigma_s : float
-        Noise of one component of a unit-norm measured shape.
-    use_shapes : bool
-        Whether residuals include the shapes (off in the frequency-only first stage of a fit).
-    """
-
-    sigma_f: float = 0.01
-    sigma_s: float = 0.03
-    use_shapes: bool = True
-
-
-def pose_residual(freq, shapes, f_model, A_model, pairing):
-    """Residuals of one pose's measured modes against their paired model modes.
-
-    Parameters
-    ----------
-    freq : ndarray, shape (m,)
-        Measured frequencies (Hz).
-    shapes : ndarray, shape (m, L), or None
-        Measured shapes, unit norm over their valid components, NaN elsewhere.
-    f_model : ndarray, shape (n,)
-        Model frequencies (Hz).
-    A_model : ndarray, shape (L, n), or None
-        Model shapes at the sensors (S Phi).
-    pairing : Pairing
-        Measured mode j -> model mode ``index[j]`` within its group ``groups[j]``.
-
-    Returns
-    -------
-    freq_rel : ndarray, shape (m,)
-        f_model / f_measured - 1 of the paired modes.
-    shape_res : list of ndarray or None
-        Per measured mode the part of its shape outside the paired model (sub)space
-        (None where the mode has no shape); ``|r|^2 = 1 - MAC``.
-    macs : ndarray, shape (m,), or None
-        1 - |r|^2 (NaN where no shape).
-    """
-    fr = f_model[list(pairing.index)] / freq - 1.0
-    if shapes is None:
-        return fr, [], None
-    shape_res, macs = [], np.full(len(freq), np.nan)
-    masks = ~np.isnan(shapes)
-    bases = {}  # the paired groups' bases, one stacked QR per sensor mask (group_bases)
-    for rows, columns in mask_classes(masks):
-        for j, Q in zip(rows, group_bases(A_model[columns], [pairing.groups[j] for j in rows])):
-            bases[j] = Q
-    for j in range(len(pairing.groups)):
-        if j not in bases:
-            shape_res.append(None)
-            continue
-        psi = shapes[j, masks[j]]
-        Q = bases[j]
-        r = psi - Q @ (Q.T @ psi)
-        shape_res.append(r)
-        macs[j] = 1.0 - float(r @ r)
-    return fr, shape_res, macs
+from .linear import changed_block, linear_part
+from .residuals import Weights, modes_to_pair, normalise_shapes, pose_residual
 
 
 @dataclass
@@ -139,119 +49,6 @@ class PoseWork:
 POINT_CACHE = 8
 #: Models an evaluator keeps (a point and its finite-difference neighbours, for several points).
 MODEL_CACHE = 64
-
-
-#: A parameter enters K and M linearly when its differences, per unit of it, agree to within this fraction of
-#: the matrices' largest entry (a few round-offs), with the other parameters where they are and moved
-#: (:func:`linear_part`).
-LINEAR_TOL = 1e-12
-#: The steps of that test: in z (log for log-parameters, m for offsets) for the parameter and for the others.
-LINEAR_STEPS = {True: (0.5, -0.5, 0.25), False: (0.02, -0.02, 0.01)}
-
-
-@dataclass(frozen=True)
-class LinearPart:
-    """K and M affine in one parameter x_i: their derivative B_K, B_M per pose, over the coordinates ``rows``.
-
-    Attributes
-    ----------
-    rows : ndarray of int, shape (r,)
-        The coordinates the parameter changes at any pose (all of them for a material).
-    B_K, B_M : dict
-        pose -> ndarray, shape (r, r): dK/dx_i, dM/dx_i (physical units of x_i).
-    """
-
-    rows: np.ndarray
-    B_K: dict
-    B_M: dict
-
-    def __post_init__(self):
-        object.__setattr__(self, "_ix", np.ix_(self.rows, self.rows))
-
-    def add_to(self, K, M, name, dx: float) -> None:
-        """K += dx B_K, M += dx B_M at pose ``name`` (in place)."""
-        if len(self.rows) == len(K):  # every coordinate (changed_block): added whole, without indexing
-            K += dx * self.B_K[name]
-            M += dx * self.B_M[name]
-        else:
-            K[self._ix] += dx * self.B_K[name]
-            M[self._ix] += dx * self.B_M[name]
-
-    def derivative(self, name, dx_dz: float) -> tuple:
-        """(rows, dK/dz, dM/dz) at pose ``name`` for dx_i/dz_i = ``dx_dz``."""
-        return self.rows, dx_dz * self.B_K[name], dx_dz * self.B_M[name]
-
-
-def linear_part(ev, i: int):
-    """Whether K and M are affine in parameter ``i`` of ``ev``'s spec, and then their derivative in it.
-
-    The test: the difference of a step up and of a step down (per unit of x_i) agree, and agree
-    with the step up taken with every other parameter moved; each, times the step, to
-    :data:`LINEAR_TOL` of the largest entry of the reference K (M).  It is made at the first and
-    the last pose (linearity is a property of the effect's terms, not of a pose); B is the step
-    up's difference at every pose.  A spring, a mass, a material factor passes; a payload's offset
-    (its mass matrix is quadratic in it), the payload's mass (its matrix depends on the offset), a
-    rod's EI factor (its shear parameter) and the elastic platform's D (its in-plane stiffness
-    follows the equivalent thickness, D^(1/3), and its static condensation D) do not.
-
-    Returns
-    -------
-    LinearPart or None
-    """
-    spec, names = ev.spec, list(ev.poses)
-    p = spec.params[i]
-    up, down, _ = LINEAR_STEPS[p.log]
-    z = spec.to_z(ev.x_ref)
-    z_moved = z + np.array([LINEAR_STEPS[q.log][2] for q in spec.params])
-    z_moved[i] = z[i]
-    checked = list(dict.fromkeys([names[0], names[-1]]))
-
-    def per_unit(z_from, step, at):
-        z_to = z_from.copy()
-        z_to[i] += step
-        dx = spec.to_x(z_to)[i] - spec.to_x(z_from)[i]
-        D = assemble_differences(ev.model(spec.to_x(z_from)), ev.model(spec.to_x(z_to)),
-                                 [ev.poses[n].data for n in at], ev.geometry(at))
-        return D / dx, abs(dx)
-
-    B, dx = per_unit(z, up, checked)
-    scales = [max(np.abs(getattr(ev.poses[n], a)).max() for n in checked) for a in ("K0", "M0")]
-    for z_from, step in ((z, down), (z_moved, up)):
-        if step is up and len(z) == 1:
-            continue  # no other parameter to move
-        other, _ = per_unit(z_from, step, checked)
-        for m in (0, 1):
-            if dx * np.abs(other[:, m] - B[:, m]).max() > LINEAR_TOL * scales[m]:
-                return None
-    rows, B = changed_block(per_unit(z, up, names)[0], ev.model_ref.layout.n)
-    B_K = {n: B[k, 0] for k, n in enumerate(names)}
-    B_M = {n: B[k, 1] for k, n in enumerate(names)}
-    for a in (*B_K.values(), *B_M.values()):
-        a.setflags(write=False)
-    return LinearPart(rows, B_K, B_M)
-
-
-def changed_block(D, n_dof: int) -> tuple:
-    """The coordinates that the differences ``D`` change at any pose, and ``D`` over them.
-
-    An effect changes a few coordinates only (a joint's, a rod's); when it changes most of them
-    (a material), every coordinate is kept and ``D`` whole.
-
-    Parameters
-    ----------
-    D : ndarray, shape (P, 2, n, n)
-        dK, dM of each pose (symmetric: the columns changed are the rows changed).
-    n_dof : int
-
-    Returns
-    -------
-    rows : ndarray of int, shape (r,)
-    D_rows : ndarray, shape (P, 2, r, r)
-    """
-    rows = np.flatnonzero(np.any(D != 0, axis=(0, 1, 2)))
-    if 2 * rows.size > n_dof:
-        return np.arange(n_dof), D
-    return rows, D[:, :, rows[:, None], rows[None, :]]
 
 
 @dataclass
@@ -297,24 +94,6 @@ class ModalState:
     def __post_init__(self):
         for a in (self.lam, self.Phi, self.f, self.A):  # kept by the evaluator and shared: never changed
             a.setflags(write=False)
-
-
-def normalise_shapes(shapes) -> np.ndarray | None:
-    """Measured shapes (m, sensors, 3) flattened to (m, L), each of unit norm over its valid components."""
-    if shapes is None:
-        return None
-    flat = shapes.reshape(shapes.shape[0], -1).copy()
-    for j in range(flat.shape[0]):
-        mask = ~np.isnan(flat[j])
-        if mask.any():
-            flat[j, mask] /= np.linalg.norm(flat[j, mask])
-    return flat
-
-
-def modes_to_pair(highest_label: int, n_dof: int) -> int:
-    """Model modes a pose's measured modes are paired against (missing modes leave gaps)."""
-    return min(n_dof, int(highest_label) + margin_for(int(highest_label)))
-
 
 class Evaluator:
     """Residuals and Jacobians of one :class:`~srrr_pin.calibration.candidates.Spec` against measured data.
@@ -676,115 +455,3 @@ class Evaluator:
         return n_f, n_s, n_c
 
 
-# ---------------------------------------------------------------------------------------------
-@dataclass
-class Metrics:
-    """Error figures over a set of poses.
-
-    Attributes
-    ----------
-    freq_rms_pct, freq_max_pct : float
-        RMS and largest |relative frequency error| (%).
-    mac_mean : float or None
-        Mean MAC of paired modes with shapes.
-    sse_f, sse_s : float
-        Sums of squared relative frequency errors and of shape residuals (1 - MAC).
-    n_f, n_s : int
-        Number of frequencies and of shape residual components (their degrees of
-        freedom: white measurement noise on every sensor component).
-    n_c : int
-        Number of measured shapes.
-    per_pose : dict
-        pose -> {"freq_error_pct": [...], "mac": [...], "model_mode": [...]}.
-    """
-
-    freq_rms_pct: float
-    freq_max_pct: float
-    mac_mean: float | None
-    sse_f: float
-    sse_s: float
-    n_f: int
-    n_s: int
-    per_pose: dict = field(default_factory=dict)
-    n_c: int = 0
-
-    def summary(self) -> dict:
-        return {"freq_rms_pct": self.freq_rms_pct, "freq_max_pct": self.freq_max_pct, "mac_mean": self.mac_mean}
-
-    def log_likelihood_score(self) -> float:
-        """N_f ln(SSE_f / N_f) + N_s ln(SSE_s / N_s): -2 log L with the noise variances profiled out.
-
-        SSE_s / N_s is the shape noise variance per component.
-        """
-        out = self.n_f * math.log(max(self.sse_f, 1e-300) / self.n_f)
-        if self.n_s:
-            out += self.n_s * math.log(max(self.sse_s, 1e-300) / self.n_s)
-        return out
-
-    def mode_losses(self, sigma_f: float, sigma_s: float) -> np.ndarray:
-        """Per measured mode (poses in order): (f error / sigma_f)^2 + (1 - MAC) / sigma_s^2, shape (N_f,)."""
-        out = []
-        for p in self.per_pose.values():
-            fr = np.asarray(p["freq_error_pct"]) / 100.0
-            loss = (fr / sigma_f) ** 2
-            if p["mac"] is not None:
-                loss = loss + np.array([0.0 if m is None else 1.0 - m for m in p["mac"]]) / sigma_s**2
-            out.append(loss)
-        return np.concatenate(out) if out else np.zeros(0)
-
-
-def pooled_metrics(per_pose: dict, sse_s: float, n_f: int, n_s: int, n_c: int) -> Metrics:
-    """Metrics from per-pose records (``per_pose``) and the shape sums."""
-    fr = np.concatenate([np.asarray(p["freq_error_pct"]) / 100 for p in per_pose.values()])
-    macs = [v for p in per_pose.values() if p["mac"] is not None for v in p["mac"] if v is not None]
-    return Metrics(float(100 * np.sqrt(np.mean(fr**2))), float(100 * np.abs(fr).max()),
-                   float(np.mean(macs)) if macs else None, float(fr @ fr), sse_s, n_f, n_s, per_pose, n_c)
-
-
-def metrics(evaluator: Evaluator, x, pairing, names=None) -> Metrics:
-    """:class:`Metrics` of ``evaluator``'s spec at ``x`` over poses ``names`` (default: all)."""
-    names = list(names or evaluator.poses)
-    parts = evaluator.parts(x, pairing, names)
-    fr_all, macs_all, sse_s = [], [], 0.0
-    per_pose = {}
-    for name in names:
-        fr, shape_res, macs = parts[name]
-        fr_all.append(fr)
-        sse_s += sum(float(r @ r) for r in shape_res if r is not None)
-        if macs is not None:
-            macs_all.extend(m for m in macs if not np.isnan(m))
-        per_pose[name] = {"freq_error_pct": (100 * fr).tolist(),
-                          "mac": None if macs is None else [None if np.isnan(m) else float(m) for m in macs],
-                          "model_mode": [k + 1 for k in pairing[name].index]}
-    fr = np.concatenate(fr_all)
-    n_f, n_s, n_c = evaluator.counts(pairing, names)
-    return Metrics(float(100 * np.sqrt(np.mean(fr**2))), float(100 * np.abs(fr).max()),
-                   float(np.mean(macs_all)) if macs_all else None, float(fr @ fr), sse_s, n_f, n_s, per_pose, n_c)
-
-
-def assess(measured, effects=(), parameters: Parameters | None = None, elements: int = 2,
-           mass: str = "consistent", arm=None) -> Metrics:
-    """How far a model is from measured data: modes paired, frequency errors and MACs per pose.
-
-    Parameters
-    ----------
-    measured : MeasuredData
-    effects : sequence of effect records
-        The model's effects (none: the nominal robot).
-    parameters : Parameters, optional
-    elements : int
-        Elements per rod.
-    mass : {'consistent', 'paper'}
-    arm : ArmModel, optional
-        The hybrid robot's arm (:mod:`srrr_pin.arm`).
-
-    Returns
-    -------
-    Metrics
-        ``per_pose[pose]["freq_error_pct"]`` (model - measured, %), ``["mac"]`` and
-        ``["model_mode"]`` (the paired model mode, 1-based) per measured mode.
-    """
-    ev = Evaluator(measured, Spec(), parameters or Parameters(), elements, fixed_effects=tuple(effects), mass=mass,
-                   base=Base((), arm))
-    pairing = ev.pair(np.zeros(0))
-    return metrics(ev, np.zeros(0), pairing)

@@ -19,7 +19,8 @@ from threadpoolctl import threadpool_limits
 
 from .candidates import Candidate, Spec, scan_values
 from .evaluator import Evaluator
-from .identification import Fit, FitJob
+from .fit import Fit
+from .jobs import FitJob
 
 #: Span lengths searched (fractions of the rod).
 SPAN_LENGTHS = (0.1, 0.2, 0.3, 0.5)

@@ -18,7 +18,7 @@ from ..correlation.pairing import UNPAIRED_MAC
 from ..io.model_file import save_model
 from ..io.outputs import atomic_folder
 from .evaluator import Evaluator
-from .selection import CalibrationResult, selected_effects_json
+from .result import CalibrationResult, selected_effects_json
 from .verdict import REPAIRED_MAC
 
 

@@ -5,7 +5,7 @@ site at a vanishing strength (:func:`superset_effects`), so that the candidates 
 one set of coordinates; each candidate's strength is then scanned from weak to strong,
 K and M updated by :func:`~srrr_pin.core.assembly.assemble_differences`, the modes
 re-paired at every point and scored by the weighted residual
-(:func:`~srrr_pin.calibration.evaluator.pose_residual`).  A candidate with coordinates
+(:func:`~srrr_pin.calibration.residuals.pose_residual`).  A candidate with coordinates
 of its own (the elastic platform; the sensor masses, :data:`OWN_MODEL`) is assembled
 whole at its first point and by differences from that model at the others.
 """
@@ -18,8 +18,10 @@ from threadpoolctl import threadpool_limits
 from ..core.assembly import assemble_differences
 from ..core.modal import frequencies_hz, solve_eigen
 from ..correlation.pairing import pair_modes
+from .base import NO_BASE
 from .candidates import Spec, conflicts, flat, scan_values, weak_effects, without_covered
-from .evaluator import NO_BASE, Evaluator, pose_residual
+from .evaluator import Evaluator
+from .residuals import pose_residual
 
 #: Elements per rod of the screening model (t = 1 is within 0.3 % of t = 10: enough to rank).
 SCREEN_ELEMENTS = 1

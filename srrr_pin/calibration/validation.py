@@ -5,7 +5,7 @@ from __future__ import annotations
 from ..core.model import build_model
 from ..errors import DataFormatError
 from ..io.measured import MeasuredData
-from .evaluator import assess
+from .metrics import assess
 
 
 def validate(model, poses, modes: dict, source: str = "modes") -> dict:

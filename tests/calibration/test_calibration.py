@@ -121,7 +121,7 @@ def test_family_blocks_hold_each_family_s_global_candidates_that_fit():
 
 
 def test_cross_validation_step_keeps_undetermined_parameters_and_bounds():
-    from srrr_pin.calibration.identification import bounded_gauss_newton_step
+    from srrr_pin.calibration.cross_validation import bounded_gauss_newton_step
 
     rng = np.random.default_rng(0)
     J = rng.normal(size=(30, 3))
@@ -138,7 +138,7 @@ def test_cross_validation_step_keeps_undetermined_parameters_and_bounds():
 
 def test_cross_validation_step_holds_a_parameter_the_data_do_not_see_against_a_misfit():
     """The example lab's case: a column at 2e-6 of the largest, and a residual no parameter explains."""
-    from srrr_pin.calibration.identification import UNSEEN_COLUMN, bounded_gauss_newton_step
+    from srrr_pin.calibration.cross_validation import UNSEEN_COLUMN, bounded_gauss_newton_step
 
     rng = np.random.default_rng(1)
     J = rng.normal(size=(40, 3)) * np.array([90.0, 30.0, 90.0 * 2e-6])
@@ -163,7 +163,7 @@ def test_cross_validation_step_holds_a_parameter_the_data_do_not_see_against_a_m
 
 def test_a_fit_stage_settles_when_its_steps_are_below_what_the_data_can_tell():
     """A restart's step against the parameters' standard deviations from the Jacobian, column by column."""
-    from srrr_pin.calibration.identification import SETTLED, settled
+    from srrr_pin.calibration.fit import SETTLED, settled
 
     rng = np.random.default_rng(2)
     J = rng.normal(size=(40, 2)) * np.array([100.0, 1e-2])  # a well seen parameter and a hardly seen one
@@ -182,7 +182,7 @@ def test_a_fit_stage_settles_when_its_steps_are_below_what_the_data_can_tell():
 
 def test_the_fit_tolerance_is_a_tenth_of_a_chi_square_unit():
     """``run_ftol``: the relative cost tolerance that bounds a run's last gain by FIT_CHI2, within its clips."""
-    from srrr_pin.calibration.identification import FIT_CHI2, run_ftol
+    from srrr_pin.calibration.fit import FIT_CHI2, run_ftol
 
     assert FIT_CHI2 == pytest.approx(0.1)
     assert run_ftol(2106.0) == pytest.approx(0.1 / 2106.0)  # the example lab's residuals with shapes
@@ -195,7 +195,7 @@ def test_a_fit_ends_within_a_fraction_of_a_chi_square_unit_of_the_converged_one(
     """A fit with the chi^2 tolerance against the same fit converged to ftol = 1e-10, on blind data of two
     effects: the same parameters within 0.1 standard deviation, the same score within 0.5 (the selection's
     margins are 10), for fewer function evaluations."""
-    import srrr_pin.calibration.identification as identification
+    import srrr_pin.calibration.fit as fitting
     from srrr_pin.calibration.candidates import Spec, candidate_library
     from srrr_pin.calibration.evaluator import Evaluator
     from srrr_pin.core.parameters import Parameters
@@ -205,7 +205,7 @@ def test_a_fit_ends_within_a_fraction_of_a_chi_square_unit_of_the_converged_one(
     by_name = {c.name: c for c in candidate_library(None, data.sensors, None)}
     spec = Spec((by_name["joint_compliance B (all limbs)"], by_name["joint_mass C (all limbs)"]))
     calls = []
-    least_squares = identification.least_squares
+    least_squares = fitting.least_squares
 
     def counted(*args, **kwargs):
         result = least_squares(*args, **kwargs)
@@ -214,16 +214,16 @@ def test_a_fit_ends_within_a_fraction_of_a_chi_square_unit_of_the_converged_one(
 
     def fit(ftol=None):
         if ftol is not None:
-            monkeypatch.setattr(identification, "run_ftol", lambda chi2: ftol)
+            monkeypatch.setattr(fitting, "run_ftol", lambda chi2: ftol)
         calls.append(0)
         ev = Evaluator(data, spec, Parameters(), 2)
-        return identification.fit_spec(ev), ev
+        return fitting.fit_spec(ev), ev
 
-    monkeypatch.setattr(identification, "least_squares", counted)
+    monkeypatch.setattr(fitting, "least_squares", counted)
     quick, ev = fit()
     tight, _ = fit(1e-10)
     z_quick, z_tight = spec.to_z(quick.x), spec.to_z(tight.x)
-    std_z = identification.z_standard_deviations(ev.jacobian(z_tight, tight.weights, tight.pairing))
+    std_z = fitting.z_standard_deviations(ev.jacobian(z_tight, tight.weights, tight.pairing))
     assert np.all(np.abs(z_quick - z_tight) < 0.1 * std_z), (z_quick - z_tight) / std_z
     assert abs(quick.train.log_likelihood_score() - tight.train.log_likelihood_score()) < 0.5
     assert calls[0] < calls[1], calls
@@ -266,8 +266,8 @@ def test_paired_gain_needs_the_modes_to_agree():
     """One mode's large gain is not significant; a small gain in every mode is."""
     from types import SimpleNamespace
 
-    from srrr_pin.calibration.evaluator import Metrics
-    from srrr_pin.calibration.selection import SIGNIFICANCE, paired_gain
+    from srrr_pin.calibration.metrics import Metrics
+    from srrr_pin.calibration.search import SIGNIFICANCE, paired_gain
 
     def fit(errors_pct):
         per_pose = {"p": {"freq_error_pct": list(errors_pct), "mac": None, "model_mode": []}}
@@ -291,14 +291,14 @@ def test_a_combination_asked_for_again_is_fitted_once():
     from types import SimpleNamespace
 
     from srrr_pin.calibration.candidates import Spec, candidate_library
-    from srrr_pin.calibration.identification import FitJob
-    from srrr_pin.calibration.selection import Fitter
+    from srrr_pin.calibration.jobs import FitJob, Fitter
 
     class Runner:
         def __init__(self):
             self.asked = []
 
-        def fits(self, problem, jobs, done=None):
+        def call(self, function, arguments, done=None):
+            jobs = [job for _, job in arguments]
             self.asked.append([j.spec.name for j in jobs])
             return [SimpleNamespace(spec=j.spec, start=j.start) for j in jobs]
 
@@ -318,7 +318,7 @@ def test_scatter_noise_sees_noise_not_a_mode_s_offset():
     """The noise estimate of data without repeated pairs: each mode's errors about their own mean."""
     from types import SimpleNamespace
 
-    from srrr_pin.calibration.verdict import scatter_noise
+    from srrr_pin.calibration.noise import scatter_noise
 
     rng = np.random.default_rng(2)
     offset = np.array([0.0, 2.0, -1.0, 0.5, 0.0, 3.0])  # % per model mode: what a missing effect does

@@ -15,7 +15,8 @@ import pytest
 
 from srrr_pin import build_model, named_pose
 from srrr_pin.calibration.candidates import Spec, candidate_library
-from srrr_pin.calibration.evaluator import Evaluator, Weights
+from srrr_pin.calibration.evaluator import Evaluator
+from srrr_pin.calibration.residuals import Weights
 from srrr_pin.core.parameters import Parameters
 from srrr_pin.references.synthetic import synthesize, workspace_poses
 
@@ -139,7 +140,7 @@ def test_the_hybrids_arm_springs_and_sensor_masses_on_the_arm_are_linear_and_giv
 
     from srrr_pin import JointCompliance
     from srrr_pin.arm import ArmSpec, load_arm
-    from srrr_pin.calibration.evaluator import Base
+    from srrr_pin.calibration.base import Base
     from srrr_pin.io.measured import Sensor
     from srrr_pin.references.synthetic import DEFAULT_SENSORS
 

@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from srrr_pin.calibration.selection import SAME_ROBOT_FACTOR, frequency_mismatch, nominal_states
+from srrr_pin.calibration.data_checks import SAME_ROBOT_FACTOR, frequency_mismatch, nominal_states
 from srrr_pin.cli import main
 from srrr_pin.core.parameters import Parameters
 from srrr_pin.io.measured import read_measured

@@ -8,7 +8,8 @@ from test_calibration import TRAIN
 
 from srrr_pin import build_model
 from srrr_pin.calibration.candidates import Spec, candidate_library, sensor_masses, weak_effects
-from srrr_pin.calibration.identification import FitJob, Problem, cv_folds, evaluate
+from srrr_pin.calibration.cross_validation import cv_folds
+from srrr_pin.calibration.jobs import FitJob, Problem, evaluate
 from srrr_pin.calibration.screening import SCREEN_ELEMENTS, screen, superset_effects
 from srrr_pin.core.effects import FAMILY, PointMass
 from srrr_pin.core.parameters import Parameters
@@ -55,7 +56,7 @@ def test_candidates_with_coordinates_of_their_own_are_assembled_whole_once_then_
     moves the lowest frequencies of these models)."""
     from srrr_pin.calibration import evaluator, screening
     from srrr_pin.calibration.candidates import flat, scan_values, without_covered
-    from srrr_pin.calibration.evaluator import modes_to_pair, normalise_shapes, pose_residual
+    from srrr_pin.calibration.residuals import modes_to_pair, normalise_shapes, pose_residual
     from srrr_pin.core.assembly import assemble
     from srrr_pin.core.interpolation import sensor_matrix
     from srrr_pin.core.modal import frequencies_hz, solve_eigen

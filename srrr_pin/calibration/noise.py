@@ -1,0 +1,89 @@
+"""The noise model: the noise levels of the measured data, and the one the verdict judges against."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .fit import Fit
+
+
+def repeated_pair_noise(measured, fit: Fit) -> float | None:
+    """Relative frequency noise from measured modes paired into one repeated model group.
+
+    At a symmetric pose two measured modes of a repeated pair differ only by noise:
+    their relative split d has E[d^2] = 2 sigma^2.  Needs at least two such pairs.
+    """
+    splits = []
+    for name, pr in fit.pairing.items():
+        freq = measured.modes[name].freq_hz
+        seen = {}
+        for j, g in enumerate(pr.groups):
+            if len(g) > 1:
+                seen.setdefault(g, []).append(freq[j])
+        for fs in seen.values():
+            if len(fs) == 2:
+                splits.append((fs[1] - fs[0]) / (0.5 * (fs[0] + fs[1])))
+    if len(splits) < 2:
+        return None
+    return float(np.sqrt(np.mean(np.square(splits)) / 2.0))
+
+
+def scatter_noise(fit: Fit, min_dof: int = 5) -> tuple:
+    """Relative frequency noise from the scatter of each model mode's error over the poses.
+
+    A systematic error the model leaves (an effect it lacks) moves a mode's frequency the
+    same way at neighbouring poses; noise does not.  So each paired model mode's errors
+    (in-sample, relative) are taken about their own mean, and the pooled within-mode
+    variance (N - number of modes degrees of freedom) estimates the noise.  An upper bound
+    where the missing effect also varies from pose to pose.
+
+    Returns
+    -------
+    (sigma, dof) : float or None, int
+        The relative noise (None with fewer than ``min_dof`` degrees of freedom) and its degrees of freedom.
+    """
+    by_mode = {}
+    for p in fit.train.per_pose.values():
+        for err, k in zip(p["freq_error_pct"], p["model_mode"]):
+            by_mode.setdefault(k, []).append(err / 100.0)
+    groups = [np.asarray(v) for v in by_mode.values() if len(v) > 1]
+    dof = sum(g.size - 1 for g in groups)
+    if dof < min_dof:
+        return None, dof
+    sigma = float(np.sqrt(sum(float(np.sum((g - g.mean()) ** 2)) for g in groups) / dof))
+    return sigma, dof
+
+
+def noise_levels(measured, selected: Fit, given_pct: float | None = None) -> dict:
+    """The noise levels of a calibration, and the one the verdict judges against.
+
+    The reference is the given noise level, else the one the data's repeated pairs show, else an
+    estimate from the scatter of each mode's error over the poses (:func:`scatter_noise`), and
+    the verdict names which.
+
+    Returns
+    -------
+    dict
+        ``freq_pct``, ``shape``: the selected fit's residual levels (relative frequency %, shape
+        component); ``repeated_pairs_freq_pct``: from measured repeated pairs (or None);
+        ``given_freq_pct``; ``scatter_freq_pct`` (or None); ``reference_freq_pct`` (None when
+        no level can be had) and ``reference`` (``'given'``, ``'repeated pairs'``,
+        ``'estimated'`` or ``'none'``).
+    """
+    noise = {"freq_pct": 100 * selected.sigma_f, "shape": selected.sigma_s if measured.has_shapes else None,
+             "repeated_pairs_freq_pct": None, "given_freq_pct": given_pct}
+    rp = repeated_pair_noise(measured, selected)
+    if rp is not None:
+        noise["repeated_pairs_freq_pct"] = 100 * rp
+    scatter, dof = scatter_noise(selected)
+    noise["scatter_freq_pct"] = None if scatter is None else 100 * scatter
+    noise["scatter_dof"] = dof
+    if given_pct is not None:
+        noise["reference_freq_pct"], noise["reference"] = given_pct, "given"
+    elif rp is not None:
+        noise["reference_freq_pct"], noise["reference"] = noise["repeated_pairs_freq_pct"], "repeated pairs"
+    elif scatter is not None:
+        noise["reference_freq_pct"], noise["reference"] = noise["scatter_freq_pct"], "estimated"
+    else:
+        noise["reference_freq_pct"], noise["reference"] = None, "none"
+    return noise

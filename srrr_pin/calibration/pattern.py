@@ -1,0 +1,80 @@
+"""Where a calibrated model's residual lives: poses, modes, sensors, the shapes beyond their noise."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .base import NO_BASE
+from .evaluator import Evaluator
+from .fit import Fit
+
+#: A measured shape whose residual has a chi-square p-value below this (in the fit's shape noise) is
+#: more than noise can give (about 1 % over a hundred modes) ...
+SHAPE_OUTLIER_P = 1e-4
+#: ... and, to count against the model, it must also be uncorrelated by the usual modal-test measure:
+#: MAC below this.  (A mode next to a crossing turns its shape fast with any small frequency error: the
+#: example lab's worst mode, MAC 0.988, is beyond its noise but well correlated.)
+SHAPE_OUTLIER_MAC = 0.9
+
+
+def residual_pattern(selected: Fit, measured, parameters, elements: int, screening=(), library=(),
+                     worst: int = 5, base=NO_BASE) -> dict:
+    """Where the selected model's residual lives: poses, modes and sensors, and the closest candidates.
+
+    Returns
+    -------
+    dict
+        ``poses``: pose -> cross-validated frequency RMS (%), largest first;
+        ``modes``: the ``worst`` measured modes by cross-validated loss (pose, label, frequency
+        error %, MAC, loss in noise units); ``sensors``: sensor -> RMS of the shape residual
+        components at that sensor in units of the shape noise (in-sample), largest first;
+        ``shape_outliers``: measured modes whose in-sample shape residual is more than noise
+        (chi-square p < :data:`SHAPE_OUTLIER_P` in the fit's shape noise) and uncorrelated (MAC <
+        :data:`SHAPE_OUTLIER_MAC`): pose, label, MAC, p;
+        ``closest``: the candidates the last screening predicted to remove most of what remained
+        (name, family, fraction).
+    """
+    from scipy.stats import chi2
+
+    sel = selected
+    per_pose = sel.cv.per_pose
+    poses = {name: float(np.sqrt(np.mean(np.square(p["freq_error_pct"])))) for name, p in per_pose.items()}
+    losses = sel.cv.mode_losses(sel.sigma_f, sel.sigma_s)
+    modes, i = [], 0
+    for name, p in per_pose.items():
+        labels = measured.modes[name].labels
+        for j, err in enumerate(p["freq_error_pct"]):
+            modes.append({"pose": name, "mode": int(labels[j]), "freq_error_pct": float(err),
+                          "mac": None if p["mac"] is None else p["mac"][j], "loss": float(losses[i])})
+            i += 1
+    modes.sort(key=lambda m: -m["loss"])
+    sensors, outliers = {}, []
+    if measured.has_shapes:
+        ev = Evaluator(measured, sel.spec, parameters, elements, x_ref=sel.x, base=base)
+        sums = np.zeros(len(measured.sensors))
+        counts = np.zeros(len(measured.sensors))
+        for name, (_, shape_res, _) in ev.parts(sel.x, sel.pairing).items():
+            w = ev.poses[name]
+            dofs = ev.shape_dofs(sel.pairing, name)
+            for j, r in enumerate(shape_res):
+                if r is None:
+                    continue
+                sensor = np.flatnonzero(~np.isnan(w.shapes[j])) // 3
+                np.add.at(sums, sensor, r**2)
+                np.add.at(counts, sensor, 1)
+                p_value = float(chi2.sf(float(r @ r) / sel.sigma_s**2, dofs[j]))
+                if p_value < SHAPE_OUTLIER_P and 1.0 - float(r @ r) < SHAPE_OUTLIER_MAC:
+                    outliers.append({"pose": name, "mode": int(measured.modes[name].labels[j]),
+                                     "mac": 1.0 - float(r @ r), "p": p_value})
+        for k, s in enumerate(measured.sensors):
+            if counts[k]:
+                sensors[s.name] = float(np.sqrt(sums[k] / counts[k]) / sel.sigma_s)
+    closest = []
+    if screening:
+        scores = screening[-1]
+        by_name = {c.name: c for c in library}
+        ranked = sorted((n for n, v in scores.items() if np.isfinite(v)), key=lambda n: -scores[n])
+        closest = [{"candidate": n, "family": by_name[n].family, "fraction": float(scores[n])} for n in ranked[:3]]
+    return {"poses": dict(sorted(poses.items(), key=lambda kv: -kv[1])), "modes": modes[:worst],
+            "sensors": dict(sorted(sensors.items(), key=lambda kv: -kv[1])),
+            "shape_outliers": sorted(outliers, key=lambda o: o["p"]), "closest": closest}

@@ -1,0 +1,90 @@
+"""``calibrate``: the method in one short pipeline, one stage a call.
+
+1. data checks (:mod:`~srrr_pin.calibration.data_checks`): the arguments, the same robot, the
+   measured modes that pair with no mode of the nominal model, set aside;
+2. the search (:mod:`~srrr_pin.calibration.search`): forward steps, swaps, spans, backward pass;
+3. the noise model (:mod:`~srrr_pin.calibration.noise`): the level the verdict judges against;
+4. where the residual lives (:mod:`~srrr_pin.calibration.pattern`);
+5. the verdict (:mod:`~srrr_pin.calibration.verdict`).
+"""
+
+from __future__ import annotations
+
+import time
+
+from threadpoolctl import threadpool_limits
+
+from ..core.parameters import Parameters
+from .cross_validation import cv_folds
+from .data_checks import (
+    check_arguments,
+    check_same_robot,
+    find_unpaired,
+    library_for,
+    nominal_states,
+    recheck_unpaired,
+    without_unpaired,
+)
+from .jobs import Problem
+from .noise import noise_levels
+from .pattern import residual_pattern
+from .result import CalibrationResult
+from .runner import Runner
+from .search import MAX_EFFECTS, search
+from .verdict import verdict
+
+#: Elements per rod of the calibration model: t = 2 is within 0.06 % of t = 10 in f1-f6
+#: (below the usual 0.3 % measurement noise) at a third of the cost of t = 3.
+CALIBRATION_ELEMENTS = 2
+
+
+def calibrate(measured, families=None, parameters: Parameters | None = None, elements: int = CALIBRATION_ELEMENTS,
+              max_effects: int = MAX_EFFECTS, n_folds: int = 4, freq_noise_pct: float | None = None,
+              progress: bool = True, workers: int = 1, base=None) -> CalibrationResult:
+    """Find the effect (or smallest combination) that explains the measured residual.
+
+    Parameters
+    ----------
+    measured : MeasuredData
+    families : sequence of str, optional
+        Restrict the candidate families (default: all of the spec).
+    parameters : Parameters, optional
+        The nominal robot (default: stated).
+    elements : int
+        Elements per rod of the calibration model (default :data:`CALIBRATION_ELEMENTS`).
+    max_effects : int
+        Largest number of candidate effects combined (a family block, e.g. springs at
+        A, B and C, counts as three).
+    n_folds : int
+        Leave-poses-out cross-validation folds.
+    freq_noise_pct : float, optional
+        Known frequency noise (%), to judge whether the residual is explained.
+    progress : bool
+        Progress bars on stderr, one per batch of fits.
+    workers : int
+        Worker processes for the candidate fits (1: in this process).
+    base : Model, optional
+        The base model (``srrr-pin calibrate --model BASE.json``): its parameters are the
+        nominal robot's (``parameters`` must then be left out or equal), its effects are
+        held in every model, its arm (the hybrid robot) too; the calibrated model is the
+        base plus what was found.  ``arm_joint_compliance`` has candidates only with an arm.
+    """
+    t0 = time.perf_counter()
+    parameters, base = check_arguments(measured, n_folds, parameters, base, families)
+    library = library_for(measured, families, base)
+    nominal_modes = nominal_states(measured, parameters, elements, base)
+    check_same_robot(measured, nominal_modes)
+    unpaired = find_unpaired(measured, parameters, elements, nominal=nominal_modes, base=base)
+    paired = without_unpaired(measured, unpaired)
+    problem = Problem(paired, parameters, elements, cv_folds([p.name for p in paired.poses], n_folds), base)
+    with threadpool_limits(1):  # small dense problems: one BLAS thread is fastest
+        with Runner(workers) as runner:
+            nominal, selected, fits, screening, located = search(problem, library, max_effects, runner, progress)
+        noise = noise_levels(paired, selected, freq_noise_pct)
+        pattern = residual_pattern(selected, paired, parameters, elements, screening, library, base=base)
+        if unpaired and selected.spec.candidates:
+            recheck_unpaired(unpaired, measured, selected, parameters, elements, base)
+    explained, message = verdict(nominal, selected, noise, pattern, unpaired)
+    return CalibrationResult(nominal, selected, fits, screening, noise, explained, message,
+                             time.perf_counter() - t0, parameters, elements, library, paired, problem.folds,
+                             unpaired, pattern, located, base)

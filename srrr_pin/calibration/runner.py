@@ -1,0 +1,62 @@
+"""Running fits serially or on a pool of worker processes."""
+
+from __future__ import annotations
+
+
+class Runner:
+    """Runs fits serially or on a pool of worker processes."""
+
+    def __init__(self, workers: int):
+        self.workers = max(1, int(workers))
+        self.pool = None
+        if self.workers > 1:
+            import multiprocessing as mp
+            from concurrent.futures import ProcessPoolExecutor
+
+            self.pool = ProcessPoolExecutor(self.workers, mp_context=mp.get_context("fork"),
+                                            initializer=_ignore_interrupts)
+
+    def call(self, function, arguments: list, done=None) -> list:
+        """``function(*args)`` for every tuple of ``arguments``, on the pool when there is one."""
+        if self.pool is None:
+            out = []
+            for args in arguments:
+                out.append(function(*args))
+                if done:
+                    done()
+            return out
+        futures = [self.pool.submit(function, *args) for args in arguments]
+        out = []
+        for f in futures:
+            out.append(f.result())
+            if done:
+                done()
+        return out
+
+    def close(self, abort: bool = False):
+        """Shut the pool down; ``abort``: end the worker processes now (an interrupt, an error)."""
+        if self.pool is None:
+            return
+        if abort:
+            processes = list(getattr(self.pool, "_processes", {}).values())
+            self.pool.shutdown(wait=False, cancel_futures=True)
+            for p in processes:
+                p.terminate()
+            for p in processes:
+                p.join(5)
+        else:
+            self.pool.shutdown()
+
+    def __enter__(self) -> Runner:
+        return self
+
+    def __exit__(self, kind, value, traceback) -> None:
+        """Close the pool: wait for it after a clean exit, end its workers now after an error or an interrupt."""
+        self.close(abort=kind is not None)
+
+
+def _ignore_interrupts():
+    """Workers leave Ctrl-C to the main process, which ends them (no traceback from each)."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)

@@ -1,0 +1,214 @@
+"""The search: which effects, judged on poses left out of the fit.
+
+Forward steps with swaps and a backward pass.  Each step screens every candidate
+(:mod:`~srrr_pin.calibration.screening`), fits the best global and local candidate
+of each family, each family's global candidates as a block and the pairs of the
+best ones (:mod:`~srrr_pin.calibration.fit`), and judges them by leave-poses-out
+cross-validation (:mod:`~srrr_pin.calibration.cross_validation`) and BIC.  A step is
+taken only when its gain is clear *and significant*: the paired per-mode differences
+of the cross-validated loss must pass a signed-rank test at :data:`SIGNIFICANCE`, so
+that a gain carried by one or two modes, which noise or round-off can give or take,
+never decides (:func:`paired_gain`); and of the fits as good as the best, the one with
+the fewest effects is taken (:func:`simplest_as_good`).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.stats import norm, wilcoxon
+
+from .candidates import Spec, conflicts, family_blocks
+from .fit import Fit
+from .jobs import FitJob, Fitter, Problem, evaluate
+from .localisation import localise
+from .screening import screen
+
+#: Forward-selection acceptance: improvement of the cross-validated score and of BIC.
+ACCEPT_CV = 10.0
+ACCEPT_BIC = 10.0
+#: A richer spec wins only if its per-mode gain in cross-validated loss passes a one-sided
+#: Wilcoxon signed-rank test at this normal quantile (2.0: p = 0.023).
+SIGNIFICANCE = 2.0
+#: After the first step, candidates are fitted only if the screen predicts they explain
+#: at least this fraction of the remaining frequency residual.  The first step fits every family:
+#: the scan along one strength path can miss an effect of several parameters (a material's E and
+#: density factors) that a fit finds.
+SCREEN_MIN = 0.05
+#: Pairs of effects are fitted among the PAIR_SOURCES best fitted single candidates of a step.
+PAIR_SOURCES = 4
+#: From the second step on, the SWAP_SOURCES best new candidates are also tried in place of
+#: each selected effect.
+SWAP_SOURCES = 2
+#: Largest number of effect records combined (a family block counts each of its records).
+MAX_EFFECTS = 6
+
+
+def paired_gain(simpler: Fit, richer: Fit) -> float:
+    """How significantly ``richer`` predicts the left-out poses better than ``simpler``, mode by mode.
+
+    Each measured mode's cross-validated loss, (frequency error / sigma_f)^2 +
+    (1 - MAC) / sigma_s^2 with the richer fit's noise levels, is compared between
+    the two fits by the Wilcoxon signed-rank test (one-sided): a gain must hold
+    across the modes, not be carried by the one or two that a squared-error score
+    lets dominate (which noise or round-off can give or take).
+
+    Returns
+    -------
+    float
+        The test's p-value as a standard normal quantile (2: p = 0.023); 0 when no
+        mode changes, negative when ``simpler`` does better.
+    """
+    d = simpler.cv.mode_losses(richer.sigma_f, richer.sigma_s) - richer.cv.mode_losses(richer.sigma_f, richer.sigma_s)
+    if not np.any(d):
+        return 0.0
+    return float(norm.isf(wilcoxon(d, alternative="greater").pvalue))
+
+
+def significantly_better(richer: Fit, simpler: Fit) -> bool:
+    """``richer`` beats ``simpler`` clearly (score and BIC margins) and significantly (:func:`paired_gain`)."""
+    return (richer.cv_score < simpler.cv_score - ACCEPT_CV and richer.bic < simpler.bic - ACCEPT_BIC
+            and paired_gain(simpler, richer) >= SIGNIFICANCE)
+
+
+def not_worse(simpler: Fit, richer: Fit) -> bool:
+    """``simpler`` does as well as ``richer``: within the score margin, or no significant paired gain."""
+    return simpler.cv_score < richer.cv_score + ACCEPT_CV or paired_gain(simpler, richer) < SIGNIFICANCE
+
+
+def choose(scores: dict, library, overall: int = 3) -> list:
+    """The best-screened global and local candidate of each family, plus the best ``overall`` ones.
+
+    Both granularities of every family are fitted because the linearised screen
+    ranks global against local variants poorly when the effect is strong.
+    """
+    ranked = sorted((c for c in library if not math.isnan(scores.get(c.name, float("nan")))),
+                    key=lambda c: -scores[c.name])
+    chosen = []
+    for family in dict.fromkeys(c.family for c in ranked):
+        for scope in ("global", "local"):
+            chosen.extend([c for c in ranked if c.family == family and c.scope == scope][:1])
+    for c in ranked[:overall]:
+        if c not in chosen:
+            chosen.append(c)
+    return chosen
+
+
+def pair_jobs(step_fits, current: Fit, max_effects: int) -> list:
+    """Two additions at once: every compatible pair of the best fitted ones, from their values."""
+    jobs = []
+    n_cur = len(current.spec.candidates)
+    top = sorted(step_fits, key=lambda f: f.cv_score)[:PAIR_SOURCES]
+    for i, fa in enumerate(top):
+        for fb in top[i + 1:]:
+            spec, new_b = fa.spec, fb.spec.candidates[n_cur:]
+            if len(spec.candidates) + len(new_b) > max_effects:
+                continue
+            for c in new_b:
+                if conflicts(spec, c):
+                    break
+                spec = spec.plus(c)
+            else:
+                jobs.append(FitJob(spec, np.concatenate([fa.x, fb.x[len(current.x):]])))
+    return jobs
+
+
+def swap_jobs(chosen, scores, starts, current: Fit) -> list:
+    """The best new candidates in place of each effect already selected (undoes an early mistake)."""
+    jobs = []
+    for c in sorted(chosen, key=lambda c: -scores[c.name])[:SWAP_SOURCES]:
+        for k in range(len(current.spec.candidates)):
+            keep = current.spec.without(k)
+            if not conflicts(keep, c):
+                jobs.append(FitJob(keep.plus(c), np.concatenate([current.values_without(k), starts[c.name]])))
+    return jobs
+
+
+def simplest_as_good(fits) -> Fit:
+    """The smallest combination that does as well as the best-scored fit (:func:`not_worse`).
+
+    Among those with the fewest effect records, the best-scored.  (The one-standard-error
+    rule: a richer model has to earn its place by a significant gain.)
+    """
+    best = min(fits, key=lambda f: f.cv_score)
+    as_good = [f for f in fits if f is best or not_worse(f, best)]
+    return min(as_good, key=lambda f: (len(f.spec.candidates), f.cv_score))
+
+
+
+def search(problem: Problem, library, max_effects: int, runner, progress: bool = False):
+    """Forward steps then the backward pass.
+
+    Parameters
+    ----------
+    problem : Problem
+        The data (unpaired modes set aside), the nominal robot, the model size, the folds.
+    library : list of Candidate
+    max_effects : int
+        Largest number of effect records combined.
+    runner : Runner
+    progress : bool
+        Progress bars on stderr (:class:`~srrr_pin.calibration.jobs.Fitter`).
+
+    Returns
+    -------
+    nominal, selected : Fit
+    fits : list of (step, Fit)
+    screening : list of dict
+        Per step: candidate name -> predicted fraction of the residual removed.
+    localisation : list of dict
+    """
+    nominal = evaluate(problem, FitJob(Spec()))
+    fitter = Fitter(problem, runner, progress)
+    current, screening, located = nominal, [], []
+    for step in range(1, max_effects + 1):
+        if len(current.spec.candidates) >= max_effects:
+            break
+        taken, scores = forward_step(library, current, step, max_effects, fitter)
+        screening.append(scores)
+        if taken is None:
+            break
+        current = taken
+        # a whole-rod stiffness factor may stand for a local defect: search its span before going on
+        current, _, found = localise(problem, current, runner,
+                                     lambda jobs, s=step: fitter(jobs, s, f"step {s}: spans"), ACCEPT_CV)
+        located.extend(found)
+    current = backward(current, fitter)
+    return nominal, current, fitter.log, screening, located
+
+
+def forward_step(library, current: Fit, step: int, max_effects: int, fitter: Fitter):
+    """One forward step: (the fit taken or None, the screening scores)."""
+    problem = fitter.problem
+    n_cur = len(current.spec.candidates)
+    scores, starts = screen(problem.measured, current, library, problem.parameters, fitter.runner, problem.base)
+    chosen = choose(scores, library)
+    if step > 1:  # the first step fits every family; later ones only what could matter
+        chosen = [c for c in chosen if scores[c.name] >= SCREEN_MIN]
+    if not chosen:
+        return None, scores
+    # whole families at once, from their start values (see family_blocks)
+    blocks = [b for b in family_blocks(library, current.spec) if n_cur + len(b) <= max_effects]
+    jobs = [FitJob(current.spec.plus(c), np.concatenate([current.x, starts[c.name]])) for c in chosen]
+    jobs += [FitJob(current.spec.plus(*b), np.concatenate([current.x, Spec(b).x0()])) for b in blocks]
+    step_fits = fitter(jobs, step, f"step {step}: candidates")
+    more = pair_jobs(step_fits, current, max_effects)
+    if step > 1:
+        more += swap_jobs(chosen, scores, starts, current)
+    step_fits += fitter(more, step, f"step {step}: pairs and swaps")
+    best = simplest_as_good(step_fits)
+    return (best if significantly_better(best, current) else None), scores
+
+
+def backward(current: Fit, fitter: Fitter) -> Fit:
+    """Drop any selected effect the others explain as well without it (:func:`not_worse`)."""
+    while len(current.spec.candidates) > 1:
+        jobs = [FitJob(current.spec.without(k), current.values_without(k)) for k in range(len(current.spec.candidates))]
+        reduced = fitter(jobs, "backward", "backward pass")
+        best = min(reduced, key=lambda f: f.cv_score)
+        if not not_worse(best, current):
+            break
+        current = best
+    return current
+

@@ -116,7 +116,7 @@ def plot_overlays(comparisons, path, title: str) -> None:
     n = len(comparisons)
     cols = min(3, n)
     rows = -(-n // cols)
-    fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 2.6 * rows + 0.6), squeeze=False)
+    fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 2.6 * rows + 0.6), squeeze=False, layout="constrained")
     for ax, cmp in zip(axes.ravel(), comparisons):
         k = cmp.driving_point()
         c, ls, lw = STYLE["target"]
@@ -133,7 +133,6 @@ def plot_overlays(comparisons, path, title: str) -> None:
     axes[0, 0].set_ylabel("|H| (m/s^2/N)", fontsize=7)
     axes[0, 0].legend(fontsize=6, loc="lower right")
     fig.suptitle(title, fontsize=9)
-    fig.tight_layout()
     fig.savefig(path, dpi=80)
     plt.close(fig)
 

@@ -120,7 +120,7 @@ def _figures(result: CalibrationResult, folder: Path) -> list:
     files = []
     nom, sel = result.nominal, result.selected
     # 1. frequency error per pose and mode
-    fig, ax = plt.subplots(figsize=(10, 4))
+    fig, ax = plt.subplots(figsize=(10, 4), layout="constrained")
     labels, before, after = [], [], []
     for pose in result.measured.poses:
         pm = result.measured.modes[pose.name]
@@ -137,7 +137,6 @@ def _figures(result: CalibrationResult, folder: Path) -> list:
     ax.set_ylabel("model - measured (%)")
     ax.set_title("Frequency error per pose and measured mode")
     ax.legend()
-    fig.tight_layout()
     files.append(("freq_error.png", "Frequency error per pose and mode, before and after", fig))
     # 2. MAC matrices
     if result.measured.has_shapes:
@@ -161,7 +160,7 @@ def _figures(result: CalibrationResult, folder: Path) -> list:
             files.append((f"mac_{tag}.png", f"MAC matrices {tag}", fig))
     # 3. candidates ranked
     table = [r for r in candidates_table(result) if r["fitted"]]
-    fig, ax = plt.subplots(figsize=(8, 0.3 * len(table) + 1.5))
+    fig, ax = plt.subplots(figsize=(8, 0.3 * len(table) + 1.5), layout="constrained")
     scores = [r["cv_score"] for r in table]
     ax.barh(range(len(table)), np.array(scores) - max(scores), color=["#48c" if r["name"] == sel.spec.name else "#999"
                                                                       for r in table])
@@ -171,7 +170,6 @@ def _figures(result: CalibrationResult, folder: Path) -> list:
     ax.invert_yaxis()
     ax.set_xlabel("cross-validated score relative to the worst (lower is better)")
     ax.set_title("Candidates ranked")
-    fig.tight_layout()
     files.append(("candidates.png", "Candidates ranked by their cross-validated score", fig))
     # 4. parameters with uncertainty
     sel_json = selected_effects_json(sel)
@@ -184,14 +182,13 @@ def _figures(result: CalibrationResult, folder: Path) -> list:
                 for k, (v, s) in enumerate(zip(vals, stds)):
                     label = f"{eff['family']} {eff.get('joint', eff.get('rod', ''))} {key}{'' if len(vals) == 1 else k}"
                     items.append((label, v, s))
-        fig, ax = plt.subplots(figsize=(7, 0.5 * len(items) + 1.2))
+        fig, ax = plt.subplots(figsize=(7, 0.5 * len(items) + 1.2), layout="constrained")
         rel = [100 * s / abs(v) if v else float("nan") for _, v, s in items]
         ax.barh(range(len(items)), rel, color="#48c")
         ax.set_yticks(range(len(items)))
         ax.set_yticklabels([f"{lab} = {v:.4g} +- {s:.2g}" for lab, v, s in items], fontsize=8)
         ax.set_xlabel("1-sigma uncertainty (% of the value)")
         ax.set_title("Identified parameters")
-        fig.tight_layout()
         files.append(("parameters.png", "Identified parameters with their uncertainty", fig))
     out = []
     for fname, caption, fig in files:

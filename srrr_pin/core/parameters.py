@@ -1,6 +1,6 @@
 """Physical and structural parameters of the 4SRRR robot (paper Table 1, Eq. 47).
 
-The defaults are the stated parameters of ``shared/spec/conventions.md``; they
+The defaults are the stated parameters of ``docs/conventions.md``; they
 are never tuned to reproduce the paper's numbers (see ``srrr_pin.studies.paper``).
 All values are SI (m, kg, s, N, rad).
 """
@@ -99,7 +99,7 @@ class Parameters:
 
     @property
     def shear_coefficient(self) -> float:
-        """Timoshenko shear coefficient kappa of a hollow circular section (spec formula)."""
+        """Timoshenko shear coefficient kappa of a hollow circular section (the formula of docs/conventions.md)."""
         m = self.rod_inner_diameter / self.rod_outer_diameter
         nu = self.nu
         a = (1.0 + m * m) ** 2

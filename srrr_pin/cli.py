@@ -80,7 +80,8 @@ def _modes_uff(args, model, poses) -> list:
     from .core.interpolation import sensor_matrix, sensor_positions
     from .core.modal import compute_modes
     from .core.model import set_pose
-    from .io.uff import read_sensor_nodes, write_modes_uff
+    from .io.uff.dataset55 import write_modes_uff
+    from .io.uff.files import read_sensor_nodes
 
     if len(poses) != 1:
         raise SrrrPinError(f"--out {args.out}: a UFF file holds the modes of one pose, and {args.poses} has "
@@ -278,7 +279,7 @@ def cmd_calibrate(args) -> int:
     from .core.parameters import Parameters
     from .io.measured import read_measured
     from .io.outputs import check_output_folder
-    from .io.uff import is_frf_folder
+    from .io.uff.dataset58 import is_frf_folder
 
     workers = args.workers if args.workers is not None else min(2, os.cpu_count() or 1)
     if workers < 1:
@@ -361,7 +362,7 @@ def _add_identify_options(p: argparse.ArgumentParser, what: str) -> None:
 def cmd_identify(args) -> int:
     from .identification import OUTPUTS, write_identification
     from .io.outputs import atomic_folder, check_output_folder
-    from .io.uff import is_frf_folder
+    from .io.uff.dataset58 import is_frf_folder
 
     check_output_folder(args.out, OUTPUTS)
     if not is_frf_folder(args.data_dir):
@@ -393,7 +394,8 @@ def cmd_frf(args) -> int:
     import numpy as np
 
     from .core.frf import plot_bode, predict_frf
-    from .io.uff import read_sensor_nodes, write_frf_uff
+    from .io.uff.dataset58 import write_frf_uff
+    from .io.uff.files import read_sensor_nodes
 
     ref = _reference(args.ref)
     suffix = args.out.suffix.lower()

@@ -1,6 +1,6 @@
 """Modal identification of one pose, and of every pose of a modal test, from accelerance FRFs.
 
-:func:`identify_pose` takes an FRF set (the fields of ``srrr_pin.io.uff.FrfSet``: ``pose``,
+:func:`identify_pose` takes an FRF set (the fields of ``srrr_pin.io.uff.dataset58.FrfSet``: ``pose``,
 ``freq_hz`` (F,) Hz, ``frf`` (C, F) complex accelerance in m/s^2/N in world axes,
 ``channels`` (C tuples ``(sensor, dof)``, dof in ``'x', 'y', 'z'``), ``reference``
 ``(sensor, dof)``, ``source``) and returns the natural frequencies, damping ratios and real
@@ -479,7 +479,7 @@ def identify_folder(path, band=None, leave_out_nodes=(), parameters=None, **opti
     Parameters
     ----------
     path : str or Path
-        The FRF folder (:func:`srrr_pin.io.uff.read_frf_folder`).
+        The FRF folder (:func:`srrr_pin.io.uff.dataset58.read_frf_folder`).
     band : (float, float), optional
         The identification band (Hz), ``0 <= lo < hi``; default the band every pose's FRFs cover
         (:func:`~srrr_pin.identification.output.default_band`).
@@ -500,9 +500,9 @@ def identify_folder(path, band=None, leave_out_nodes=(), parameters=None, **opti
     IdentificationError
         A band that is not two finite frequencies ``0 <= lo < hi``; the errors of :func:`identify`.
     DataFormatError
-        The errors of :func:`~srrr_pin.io.uff.read_frf_folder`.
+        The errors of :func:`~srrr_pin.io.uff.dataset58.read_frf_folder`.
     """
-    from ..io.uff import read_frf_folder
+    from ..io.uff.dataset58 import read_frf_folder
     from .output import default_band
 
     if band is not None:

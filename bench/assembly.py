@@ -5,9 +5,9 @@ The condensed 4SRRR (t = 10, 66 coordinates) on the paper1 grid (441 poses) in c
 --parts core floor`` times it: each chunk's (128, 3, 66, 66) result is fresh memory);
 ``chunk``, one chunk assembled 40 times, its result dropped each time (as
 ``FastSolver.frequencies`` does).  Minor page faults per pose in brackets.  To compare two
-trees fairly on a shared machine, alternate them in one command::
+trees fairly on a shared machine, alternate them in one command (``A`` and ``B`` the two checkouts)::
 
-    for r in 1 2; do for t in /work/main /work/asm; do
+    for r in 1 2; do for t in "$A" "$B"; do
         PYTHONPATH=$t OPENBLAS_NUM_THREADS=1 python $t/bench/assembly.py; done; done
 """
 

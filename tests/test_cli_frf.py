@@ -14,7 +14,8 @@ from srrr_pin.core.interpolation import sensor_matrix
 from srrr_pin.core.kinematics import named_pose
 from srrr_pin.core.modal import compute_modes
 from srrr_pin.core.model import build_model, set_pose
-from srrr_pin.io.uff import read_frf_file, read_sensor_nodes
+from srrr_pin.io.uff.dataset58 import read_frf_file
+from srrr_pin.io.uff.files import read_sensor_nodes
 
 SENSORS = Path(__file__).resolve().parents[1] / "srrr_pin" / "data" / "example_frf" / "train" / "sensors.csv"
 LAW = {"rayleigh": {"alpha": 5.0, "beta": 2e-5}}

@@ -110,7 +110,7 @@ def test_the_synthesised_target_and_the_prediction_share_one_solve(monkeypatch, 
     from srrr_pin.io.measured import read_modes
     from srrr_pin.io.model_file import load_model
     from srrr_pin.io.poses import read_poses
-    from srrr_pin.io.uff import read_sensor_nodes
+    from srrr_pin.io.uff.files import read_sensor_nodes
 
     model = load_model(model_file)
     poses = read_poses(EXAMPLE / "heldout" / "poses.csv", model.parameters)

@@ -17,7 +17,7 @@ from srrr_pin.core.interpolation import sensor_positions
 from srrr_pin.core.model import set_pose
 from srrr_pin.io.measured import write_measured, write_sensors
 from srrr_pin.io.modal_data import read_modal_data
-from srrr_pin.io.uff import read_modes_uff_folder, write_modes_uff
+from srrr_pin.io.uff.dataset55 import read_modes_uff_folder, write_modes_uff
 from srrr_pin.references.synthetic import synthesize, workspace_poses
 
 TRUTH_K = 8.0e4  # N m/rad, joint B of every limb

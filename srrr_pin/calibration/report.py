@@ -160,7 +160,8 @@ def _figures(result: CalibrationResult, folder: Path) -> list:
             files.append((f"mac_{tag}.png", f"MAC matrices {tag}", fig))
     # 3. candidates ranked
     table = [r for r in candidates_table(result) if r["fitted"]]
-    fig, ax = plt.subplots(figsize=(8, 0.3 * len(table) + 1.5), layout="constrained")
+    width = max(8.0, 4.5 + 0.06 * max(len(r["name"]) + 20 for r in table))  # the labels: 0.05 in a 7 pt character
+    fig, ax = plt.subplots(figsize=(width, 0.3 * len(table) + 1.5), layout="constrained")
     scores = [r["cv_score"] for r in table]
     ax.barh(range(len(table)), np.array(scores) - max(scores), color=["#48c" if r["name"] == sel.spec.name else "#999"
                                                                       for r in table])

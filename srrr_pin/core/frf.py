@@ -40,6 +40,24 @@ class PredictedFrf:
     mode_damping: np.ndarray
 
 
+def parse_reference(text) -> tuple:
+    """The hammer ``SENSOR:DIR`` (DIR x, y, z or 1, 2, 3: world axes) as ``(sensor, dof)``; a pair is
+    returned as it is.
+
+    Raises
+    ------
+    SrrrPinError
+        Text that is not ``SENSOR:DIR``.
+    """
+    if not isinstance(text, str):
+        return tuple(text)
+    sensor, sep, d = text.rpartition(":")
+    d = {"1": "x", "2": "y", "3": "z"}.get(d, d.lower())
+    if not sep or not sensor or d not in DOFS:
+        raise SrrrPinError(f"--ref {text!r}: give SENSOR:DIR, DIR one of x, y, z (or 1, 2, 3: world axes)")
+    return sensor, d
+
+
 def accelerance(freq_hz, mode_freq_hz, zeta, phi_resp, phi_ref) -> np.ndarray:
     """Modal superposition: ``phi_resp`` (C, m), ``phi_ref`` (m,) mass-normalised; (C, F) complex."""
     w = 2.0 * np.pi * np.asarray(freq_hz, dtype=float)
@@ -142,6 +160,20 @@ def data_at(model, pose, data=None, caller: str = "data_at"):
     return data
 
 
+def check_damped(model) -> None:
+    """An error unless ``model`` has damping (a proportional law or joint dampers): an FRF needs it.
+
+    Raises
+    ------
+    SrrrPinError
+        A model without damping.
+    """
+    if not model.has_damping:
+        raise SrrrPinError("the model has no damping: an FRF needs it; add \"damping\": {\"rayleigh\": {\"alpha\": a, "
+                           "\"beta\": b}} or {\"modal\": [zeta1, ...]} to the model file (calibrate writes one from "
+                           "identified damping ratios)")
+
+
 def predict_frf(model, pose, sensors, reference, freq_hz, n_modes: int | None = None, data=None) -> PredictedFrf:
     """Accelerance of ``model`` at ``pose`` at every direction of ``sensors`` for a hammer at ``reference``.
 
@@ -176,10 +208,7 @@ def predict_frf(model, pose, sensors, reference, freq_hz, n_modes: int | None = 
     from .interpolation import sensor_matrix
     from .modal import compute_modes
 
-    if not model.has_damping:
-        raise SrrrPinError("the model has no damping: an FRF needs it; add \"damping\": {\"rayleigh\": {\"alpha\": a, "
-                           "\"beta\": b}} or {\"modal\": [zeta1, ...]} to the model file (calibrate writes one from "
-                           "identified damping ratios)")
+    check_damped(model)
     names = [s.name for s in sensors]
     if reference[0] not in names:
         raise SrrrPinError(f"reference sensor {reference[0]!r} is not in the sensors ({', '.join(names)})")
@@ -226,7 +255,8 @@ def plot_bode(pred: PredictedFrf, path, title: str = "") -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(10, 6.5), sharex=True, gridspec_kw={"height_ratios": [2, 1]})
+    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(10, 6.5), sharex=True, gridspec_kw={"height_ratios": [2, 1]},
+                                   layout="constrained")
     k = pred.channels.index(tuple(pred.reference))
     for c in range(len(pred.channels)):
         if c != k:
@@ -242,6 +272,5 @@ def plot_bode(pred: PredictedFrf, path, title: str = "") -> None:
             f"{pred.reference[0]} {pred.reference[1]} (grey: every other channel)")
     ax1.legend(loc="lower right", fontsize=8)
     ax2.set(xlabel="frequency (Hz)", ylabel="phase (deg)", ylim=(-185, 185), yticks=[-180, -90, 0, 90, 180])
-    fig.tight_layout()
     fig.savefig(path, dpi=90)
     plt.close(fig)

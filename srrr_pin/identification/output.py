@@ -29,7 +29,7 @@ def plot_stabilisation(idf, path) -> Path:
     sum of the FRF magnitudes; identified modes as red lines (orange: weak), rejected ones grey dotted."""
     plt = _pyplot()
     d = idf.diagram
-    fig, ax = plt.subplots(figsize=(10, 5.5))
+    fig, ax = plt.subplots(figsize=(10, 5.5), layout="constrained")
     for status, (marker, colour, size) in _STYLE.items():
         xs = np.concatenate([d.freq_hz[k][d.status[k] == status] for k in range(len(d.orders))])
         ys = np.concatenate([np.full(int((d.status[k] == status).sum()), d.orders[k]) for k in range(len(d.orders))])
@@ -44,7 +44,6 @@ def plot_stabilisation(idf, path) -> Path:
     ax2.semilogy(idf.fit_freq_hz, np.sum(np.abs(idf.measured), axis=0), color="k", lw=0.7)
     ax2.set_ylabel("sum of |H| (m/s^2/N)")
     ax.legend(loc="upper left", fontsize=7, framealpha=0.8)
-    fig.tight_layout()
     fig.savefig(path, dpi=90)
     plt.close(fig)
     return Path(path)

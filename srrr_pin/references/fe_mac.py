@@ -162,7 +162,7 @@ def plot_fe_mac(result: FeMac, ax=None):
     from matplotlib.patches import Rectangle
 
     if ax is None:
-        _, ax = plt.subplots(figsize=(4.8, 4.4))
+        _, ax = plt.subplots(figsize=(4.8, 4.4), layout="constrained")
     n = len(result.freq_hz)
     image = ax.imshow(result.mac, vmin=0.0, vmax=1.0, cmap="viridis", origin="upper")
     for i in range(n):
@@ -201,11 +201,10 @@ def fig7(results, path=None):
     import matplotlib.pyplot as plt
 
     results = list(results)
-    fig, axes = plt.subplots(1, len(results), figsize=(5.2 * len(results), 4.6), squeeze=False)
+    fig, axes = plt.subplots(1, len(results), figsize=(5.2 * len(results), 4.6), squeeze=False, layout="constrained")
     for ax, r in zip(axes[0], results):
         plot_fe_mac(r, ax)
     fig.suptitle("Mode shapes of srrr-pin vs the independent OpenSeesPy model (paper Fig. 7)", fontsize=10)
-    fig.tight_layout()
     if path is not None:
         fig.savefig(path, dpi=120)
     return fig

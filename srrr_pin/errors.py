@@ -1,4 +1,8 @@
-"""Errors raised on bad input. Each names where the problem is (file, row, column, pose, limb)."""
+"""Errors raised on bad input. Each names where the problem is (file, row, column, pose, limb).
+
+And :func:`check_records`, the check of a list of records (a model file's ``joint_dampers``, a study's
+``designs``) that raises them: here, below every layer that reads input (the core included).
+"""
 
 
 class SrrrPinError(ValueError):
@@ -99,3 +103,57 @@ class IdentificationError(SrrrPinError):
 
 class ImplausibleInertiaWarning(UserWarning):
     """A URDF link inertia that no rigid body of its size can have (the values are used as shipped)."""
+
+
+def check_records(value, allowed, required, where: str, error, item: str | None = None) -> list:
+    """Check that ``value`` is a non-empty list of objects (dicts) with known keys and the required ones.
+
+    Parameters
+    ----------
+    value : object
+        What the file gave, e.g. a model file's ``joint_dampers`` list.
+    allowed : sequence of str
+        Every key an item may have (named, in this order, in the error).
+    required : sequence of str
+        Keys every item must have (a subset of ``allowed``), checked in this order.
+    where : str
+        The list's place in the input, e.g. ``"joint_dampers"``; item ``i`` is named ``where[i]``.
+    error : type
+        The exception class to raise, e.g. ``ModelFileError`` or ``SweepSpecError``.
+    item : str, optional
+        How an item looks (keys, values, units), for the messages; default: the allowed and required keys.
+
+    Returns
+    -------
+    list of dict
+        ``value`` itself (the items are not copied).
+
+    Raises
+    ------
+    error
+        Not a list or empty; ``where[i]`` not an object, with unknown keys (named, with the allowed ones) or
+        without a required key (named).
+
+    Examples
+    --------
+    >>> check_records([{"joint": "B", "c": 5.0}, {"joint": "C", "k": 1.0}], ("joint", "limb", "c"), ("joint", "c"),
+    ...               "joint_dampers", ValueError)
+    Traceback (most recent call last):
+    ...
+    ValueError: joint_dampers[1]: unknown key(s) ['k']; allowed: ['joint', 'limb', 'c']
+    """
+    if item is None:
+        item = f"an object with keys {list(allowed)} (required: {list(required)})"
+    if not isinstance(value, list) or not value:
+        raise error(f"{where}: must be a non-empty list, each item {item}; got {value!r}")
+    for i, d in enumerate(value):
+        at = f"{where}[{i}]"
+        if not isinstance(d, dict):
+            raise error(f"{at}: must be {item}, got {d!r}")
+        unknown = sorted(set(d) - set(allowed))
+        if unknown:
+            raise error(f"{at}: unknown key(s) {unknown}; allowed: {list(allowed)}")
+        missing = [k for k in required if k not in d]
+        if missing:
+            raise error(f"{at}: needs key {missing[0]!r} (required: {list(required)})")
+    return value

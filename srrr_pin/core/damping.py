@@ -27,8 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import ModelFileError
-from ..io.tables import check_records
+from ..errors import ModelFileError, check_records
 
 DAMPING_KINDS = ("rayleigh", "modal")
 #: The keys of a model file's ``damping`` object.

@@ -61,13 +61,20 @@ def link_point_map(model, data, link: str, uvw) -> LocalMap:
     point's displacement ``v + omega x p`` is turned into world axes by the platform's
     orientation times the link's in the root frame.
     """
-    arm = _arm_of(model, data)
+    return arm_point_map(_arm_of(model, data), model.layout, data.geometry, link, uvw)
+
+
+def arm_point_map(arm, layout, geometry, link: str, uvw) -> LocalMap:
+    """:func:`link_point_map` of ``arm`` (at its q) on the platform at the pose of ``geometry``, shape (3, n).
+
+    What the core's sensor rows of a sensor ``arm.<link>`` are (:meth:`~srrr_pin.arm.ArmModel.point_map`).
+    """
     J, placement = link_frame(arm, link)
-    gamma = arm_map(arm, model.layout, data.geometry)
+    gamma = arm_map(arm, layout, geometry)
     p = np.asarray(uvw, dtype=float)
     skew = np.array([[0.0, -p[2], p[1]], [p[2], 0.0, -p[0]], [-p[1], p[0], 0.0]])
     point = J[:3] - skew @ J[3:]  # (3, 12), link axes
-    Rw = data.geometry.rotation @ placement[:3, :3]
+    Rw = geometry.rotation @ placement[:3, :3]
     return LocalMap(gamma.cols, Rw @ point @ gamma.values, gamma.n)
 
 
@@ -138,7 +145,14 @@ def link_point_position(model, geometry, link: str, uvw, pose=None) -> np.ndarra
 
     ``pose``: the pose, for its own arm configuration (``Pose.arm_q_deg``).
     """
-    arm = _arm_of(model).at_pose(pose)
+    return arm_point_position(_arm_of(model).at_pose(pose), geometry, link, uvw)
+
+
+def arm_point_position(arm, geometry, link: str, uvw) -> np.ndarray:
+    """:func:`link_point_position` of ``arm`` (at its q) on the platform at the pose of ``geometry``.
+
+    Where the core's sensor ``arm.<link>`` is (:meth:`~srrr_pin.arm.ArmModel.point_position`).
+    """
     _, placement = link_frame(arm, link)
     local = placement[:3, :3] @ np.asarray(uvw, dtype=float) + placement[:3, 3]
     return geometry.origin + geometry.rotation @ (np.asarray(arm.spec.mount, dtype=float) + local)

@@ -34,6 +34,7 @@ import numpy as np
 
 from ..core.modal import solve_eigen
 from ..errors import ImplausibleInertiaWarning, ModelFileError
+from .hybrid import arm_point_map, arm_point_position
 from .hybrid import point_mass_terms as _point_mass_terms
 from .terms import ARM_JOINTS, arm_terms
 
@@ -276,6 +277,16 @@ class ArmModel:
     def point_mass_terms(self, effect, layout, geometry) -> list:
         """The term of a ``point_mass`` effect on one of the arm's links (:func:`.hybrid.point_mass_terms`)."""
         return _point_mass_terms(self, effect, layout, geometry)
+
+    def point_map(self, layout, geometry, link: str, uvw, pose=None):
+        """Gamma (3, n) of point ``uvw`` of link ``link`` at the pose of ``geometry`` (and ``pose``'s arm q, if it
+        gives one): a sensor ``arm.<link>``'s rows (:func:`.hybrid.arm_point_map`), for the core's sensor matrix."""
+        return arm_point_map(self.at_pose(pose), layout, geometry, link, uvw)
+
+    def point_position(self, geometry, link: str, uvw, pose=None) -> np.ndarray:
+        """World position (m) of point ``uvw`` of link ``link`` at the pose of ``geometry`` (and ``pose``'s arm q,
+        if it gives one): a sensor ``arm.<link>``'s place (:func:`.hybrid.arm_point_position`)."""
+        return arm_point_position(self.at_pose(pose), geometry, link, uvw)
 
 
 @lru_cache(maxsize=512)

@@ -100,7 +100,7 @@ def sensor_matrix(model, data, sensors) -> np.ndarray:
     Rod sensors go through the beam shape functions at their s, platform sensors
     through the rigid platform motion (and the elastic plate's, with ``platform_compliance``),
     sensors on the hybrid robot's arm (``arm.<link>``, u, v, w in that link's frame) through
-    the arm's kinematics (:func:`srrr_pin.arm.hybrid.link_point_map`).
+    the arm's kinematics (its ``point_map``, :class:`~srrr_pin.core.model.ArmLike`).
 
     Raises
     ------
@@ -150,10 +150,8 @@ def _no_arm(model, s):
 
 
 def _arm_sensor_map(model, data, s):
-    from ..arm.hybrid import link_point_map
-
-    _no_arm(model, s)
-    return link_point_map(model, data, s.body[4:], s.uvw)
+    _no_arm(model, s)  # the arm is duck-typed (core.model.ArmLike): the core does not import srrr_pin.arm
+    return model.arm.point_map(model.layout, data.geometry, s.body[4:], s.uvw, getattr(data, "pose", None))
 
 
 def sensor_positions(geometry, sensors, model=None, pose=None) -> np.ndarray:
@@ -181,10 +179,8 @@ def sensor_positions(geometry, sensors, model=None, pose=None) -> np.ndarray:
         if s.body == "platform":
             out[k] = geometry.origin + geometry.rotation @ np.asarray(s.uvw, dtype=float)
         elif s.body.startswith("arm."):
-            from ..arm.hybrid import link_point_position
-
             _no_arm(model, s)
-            out[k] = link_point_position(model, geometry, s.body[4:], s.uvw, pose)
+            out[k] = model.arm.point_position(geometry, s.body[4:], s.uvw, pose)
         else:
             out[k] = rod_node_positions(geometry, s.limb, s.rod, [s.s])[0]
     return out

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import cached_property, lru_cache
+from typing import Protocol
 
 import numpy as np
 
@@ -56,6 +57,41 @@ from .urdf import build_pinocchio_model
 
 #: Span ends closer than this (in s) to an existing node snap onto it.
 NODE_MERGE_TOLERANCE = 1e-9
+
+
+class ArmLike(Protocol):
+    """What the core asks of the hybrid robot's arm (``Model.arm``): :class:`srrr_pin.arm.ArmModel` is one.
+
+    The core never imports :mod:`srrr_pin.arm` (which is built on the core): the arm comes in through
+    :func:`build_model` and the core calls it through these attributes only.  Maps are
+    :class:`~srrr_pin.core.coordinates.LocalMap` over the model's coordinates; ``geometry`` is a pose's
+    (``data.geometry``), ``pose`` a :class:`~srrr_pin.core.kinematics.Pose` whose own arm configuration
+    (``arm_q_deg``) is used where it gives one.
+    """
+
+    spec: object  # the arm's description: ``mount``, ``joint_stiffness``, ``to_dict()``
+    body_links: tuple  # the URDF links of each rigid body
+
+    @property
+    def name(self) -> str: ...
+
+    def with_stiffness(self, k) -> ArmLike:
+        """The same arm with joint springs ``k`` (N m/rad)."""
+
+    def at_pose(self, pose) -> ArmLike:
+        """The arm at ``pose``'s configuration."""
+
+    def terms(self, layout, geometry) -> list:
+        """Its mass and springs as assembler terms ``(matrix, C, Gamma)``."""
+
+    def point_mass_terms(self, effect, layout, geometry) -> list:
+        """The term of a ``point_mass`` effect on one of its links."""
+
+    def point_map(self, layout, geometry, link: str, uvw, pose=None):
+        """Gamma (3, n) of a point ``uvw`` in link ``link``'s frame: a sensor ``arm.<link>``'s rows."""
+
+    def point_position(self, geometry, link: str, uvw, pose=None) -> np.ndarray:
+        """World position (m) of a point ``uvw`` in link ``link``'s frame: a sensor ``arm.<link>``'s place."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -127,7 +163,8 @@ class Model:
         ``None`` for the full model; what condensed it otherwise (e.g.
         ``'craig-bampton k=4'``, :func:`srrr_pin.studies.reductions.craig_bampton_model`).
     arm : ArmModel or None
-        The hybrid robot's arm on the platform (:mod:`srrr_pin.arm`); None for the 4SRRR alone.
+        The hybrid robot's arm on the platform (:mod:`srrr_pin.arm`); None for the 4SRRR alone.  The core
+        uses it through :class:`ArmLike` only.
     damping : Rayleigh or ModalDamping or None
         Proportional damping (:mod:`srrr_pin.core.damping`): a ratio per mode, the modes stay real.
     dampers : tuple of JointDamper

@@ -78,7 +78,8 @@ def test_eigen_solvers_are_called_only_from_the_seam():
 
 def test_calibration_is_a_package_along_its_seams():
     modules = {p.stem for p in (PACKAGE / "calibration").glob("*.py")}
-    assert {"candidates", "evaluator", "fit", "cross_validation", "screening", "search", "pipeline", "report"} <= modules
+    assert {"candidates", "evaluator", "fit", "cross_validation", "screening", "search", "pipeline",
+            "report"} <= modules
     assert "identification" not in modules  # one name, one meaning: srrr_pin.identification is modal identification
 
 

@@ -14,11 +14,12 @@ $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install -q --upgrade pip
 
+# pyproject.toml declares compatible ranges; constraints.txt pins the exact set the suite last passed with
 install: $(BIN)/python
-	$(BIN)/pip install -q -e .
+	$(BIN)/pip install -q -c constraints.txt -e .
 
 install-test: install system-deps
-	$(BIN)/pip install -q -e '.[test]'
+	$(BIN)/pip install -q -c constraints.txt -e '.[test]'
 
 # Debian packages: OpenSeesPy needs BLAS/LAPACK; the browser test needs chromium.
 system-deps:

@@ -38,7 +38,7 @@ from .hybrid import arm_point_map, arm_point_position
 from .hybrid import point_mass_terms as _point_mass_terms
 from .terms import ARM_JOINTS, arm_terms
 
-#: The example-robot-data release whose URDFs the named arms are (pinned in pyproject.toml).
+#: The example-robot-data release whose URDFs the named arms are (pinned in constraints.txt; pyproject.toml: 6.x).
 EXAMPLE_ROBOT_DATA_VERSION = "6.0.0"
 #: Named arms: URDF path inside example-robot-data's ``robots`` folder.
 ARMS = {"ur5": "ur_description/urdf/ur5_robot.urdf", "ur10": "ur_description/urdf/ur10_robot.urdf"}

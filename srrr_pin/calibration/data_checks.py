@@ -168,7 +168,7 @@ def find_unpaired(measured, parameters, elements: int, mac_min: float = UNPAIRED
         if w.shapes is None:
             continue
         st, K = states[name], w.n_model
-        for j, best in unpaired_modes(w.shapes, st.A[:, :K], st.f[:K], mac_min):
+        for j, best in unpaired_modes(w.shapes, st.A[:, :K], st.f[:K], mac_min, meas_freq=w.freq):
             out.append({"pose": name, "mode": int(measured.modes[name].labels[j]), "index": j,
                         "freq_hz": float(w.freq[j]), "best_mac": best})
     return out

@@ -22,7 +22,7 @@ from ..core.kinematics import stack_geometries
 from ..core.modal import frequencies_hz, solve_eigen
 from ..core.model import set_pose
 from ..core.parameters import Parameters
-from ..correlation.pairing import mask_classes, pair_modes
+from ..correlation.pairing import compared_shapes, mask_classes, pair_modes
 from .base import NO_BASE, Base
 from .candidates import Spec
 from .linear import changed_block, linear_part
@@ -37,7 +37,8 @@ class PoseWork:
     data: object
     S: np.ndarray  # (3 n_sensors, n)
     freq: np.ndarray  # measured (m,)
-    shapes: np.ndarray | None  # (m, L) normalised over valid components, NaN elsewhere
+    shapes: np.ndarray | None  # (m, L) normalised over valid components, NaN elsewhere; measured groups as their
+    # subspace's canonical basis (compared_shapes)
     n_model: int  # model modes paired against: the highest measured label plus the margin
     K0: object = None
     M0: object = None
@@ -140,7 +141,8 @@ class Evaluator:
             K0, M0 = assemble(self.model_ref, data)
             K0, M0 = K0.toarray(), M0.toarray()
             S = sensor_matrix(self.model_ref, data, measured.sensors)
-            self.poses[pose.name] = PoseWork(pose.name, data, S, pm.freq_hz, normalise_shapes(pm.shapes),
+            shapes = compared_shapes(pm.freq_hz, normalise_shapes(pm.shapes))  # a measured group as one subspace
+            self.poses[pose.name] = PoseWork(pose.name, data, S, pm.freq_hz, shapes,
                                              modes_to_pair(pm.labels.max(), self.model_ref.n_dof), K0, M0)
 
     def model(self, x):

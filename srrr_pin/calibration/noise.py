@@ -17,7 +17,7 @@ def repeated_pair_noise(measured, fit: Fit) -> float | None:
     for name, pr in fit.pairing.items():
         freq = measured.modes[name].freq_hz
         seen = {}
-        for j, g in enumerate(pr.groups):
+        for j, g in enumerate(pr.repeated or pr.groups):  # the model's repeated groups, not the compared spans
             if len(g) > 1:
                 seen.setdefault(g, []).append(freq[j])
         for fs in seen.values():

@@ -62,10 +62,16 @@ def residual_pattern(selected: Fit, measured, parameters, elements: int, screeni
                 sensor = np.flatnonzero(~np.isnan(w.shapes[j])) // 3
                 np.add.at(sums, sensor, r**2)
                 np.add.at(counts, sensor, 1)
-                p_value = float(chi2.sf(float(r @ r) / sel.sigma_s**2, dofs[j]))
-                if p_value < SHAPE_OUTLIER_P and 1.0 - float(r @ r) < SHAPE_OUTLIER_MAC:
-                    outliers.append({"pose": name, "mode": int(measured.modes[name].labels[j]),
-                                     "mac": 1.0 - float(r @ r), "p": p_value})
+            # a measured group compared as one subspace is judged as one: its residual's sum over the group
+            in_group = {j for g in sel.pairing[name].subspaces for j in g}
+            units = [(j,) for j, r in enumerate(shape_res) if r is not None and j not in in_group]
+            for members in sorted(units + list(sel.pairing[name].subspaces)):
+                sse = sum(float(shape_res[j] @ shape_res[j]) for j in members)
+                mac = 1.0 - sse / len(members)
+                p_value = float(chi2.sf(sse / sel.sigma_s**2, sum(dofs[j] for j in members)))
+                if p_value < SHAPE_OUTLIER_P and mac < SHAPE_OUTLIER_MAC:
+                    outliers.extend({"pose": name, "mode": int(measured.modes[name].labels[j]), "mac": mac,
+                                     "p": p_value} for j in members)
         for k, s in enumerate(measured.sensors):
             if counts[k]:
                 sensors[s.name] = float(np.sqrt(sums[k] / counts[k]) / sel.sigma_s)

@@ -58,7 +58,8 @@ def pose_residual(freq, shapes, f_model, A_model, pairing):
         Per measured mode the part of its shape outside the paired model (sub)space
         (None where the mode has no shape); ``|r|^2 = 1 - MAC``.
     macs : ndarray, shape (m,), or None
-        1 - |r|^2 (NaN where no shape).
+        1 - |r|^2 (NaN where no shape); the members of a measured group compared as one subspace
+        (``pairing.subspaces``) each get the group's mean, which does not depend on the basis.
     """
     fr = f_model[list(pairing.index)] / freq - 1.0
     if shapes is None:
@@ -78,6 +79,8 @@ def pose_residual(freq, shapes, f_model, A_model, pairing):
         r = psi - Q @ (Q.T @ psi)
         shape_res.append(r)
         macs[j] = 1.0 - float(r @ r)
+    for members in pairing.subspaces:
+        macs[list(members)] = np.mean(macs[list(members)])
     return fr, shape_res, macs
 
 

@@ -10,8 +10,15 @@ frequency with an arbitrary basis of shapes.  So:
   ``1 - MAC`` of j against k's group subspace plus a weak frequency term; without
   shapes it is the squared log frequency ratio (whose optimal assignment keeps the
   frequency order);
+* measured modes whose frequencies lie within :data:`MEASURED_GROUP_TOLERANCE` of
+  each other form a *measured group*: a lab's identification (or a model's eigen
+  solver) delivers such close modes in an arbitrary basis, so their shapes are
+  compared as one subspace with the model modes they pair with, never vector by
+  vector (:func:`compared_shapes`: the group's shapes become one orthonormal basis
+  of their span, chosen by a rule that does not depend on the basis they came in);
 * one assignment over all modes of a pose (Hungarian algorithm); measured modes
-  paired into the same group take its members in ascending frequency.
+  paired into the same model group, and the members of a measured group, take their
+  model modes in ascending frequency.
 
 Pairing is redone whenever the model changes (modes switch order when
 parameters change).
@@ -29,6 +36,10 @@ from .mac import repeated_groups
 
 #: Model modes closer than this (relative) are a repeated group.
 GROUP_TOLERANCE = 2e-3
+#: Measured modes of one pose closer than this (relative, chained) are a measured group, compared as one
+#: subspace: within it the basis is arbitrary (an identification's, an eigen solver's), so no term of the pairing,
+#: the residuals or the scores may depend on it.
+MEASURED_GROUP_TOLERANCE = 0.01
 #: Frequency scale of the pairing cost when shapes exist (log ratio).
 FREQUENCY_SCALE = 0.3
 #: A measured shape whose MAC with every model group stays below this resembles no mode of the model
@@ -144,6 +155,135 @@ def group_bases(A, groups) -> list:
     return out
 
 
+def measured_groups(freq_hz, tolerance: float = MEASURED_GROUP_TOLERANCE) -> tuple:
+    """The measured modes of one pose whose frequencies lie within ``tolerance`` of each other (chained).
+
+    Parameters
+    ----------
+    freq_hz : array_like, shape (m,)
+        Measured frequencies (Hz), in any order.
+    tolerance : float
+        Relative: consecutive frequencies (sorted) closer than ``tolerance`` times the larger are one group.
+
+    Returns
+    -------
+    tuple of tuple of int
+        Groups of two modes or more (measured indices, ascending), in order of frequency.
+
+    Examples
+    --------
+    >>> measured_groups([41.6, 41.8, 60.0, 98.0, 98.5, 98.9])
+    ((0, 1), (3, 4, 5))
+    """
+    f = np.asarray(freq_hz, dtype=float)
+    order = np.argsort(f, kind="stable")
+    groups = repeated_groups(f[order], rtol=tolerance) if f.size else []
+    return tuple(tuple(sorted(int(order[i]) for i in g)) for g in groups if len(g) > 1)
+
+
+def canonical_basis(Psi) -> np.ndarray:
+    """An orthonormal basis of the span of the columns of ``Psi``, the same whatever basis they span it in.
+
+    The span's orthonormal basis Q (QR) is turned by the eigenvectors V of ``Q^T W Q``, with W a
+    fixed diagonal weight ``diag(1, 2, ..., n) / n``: any other basis of the span, Q R with R
+    orthogonal, gives ``R^T Q^T W Q R``, whose eigenvectors are ``R^T V``, so ``Q V`` is unchanged.
+    Each column's largest entry is made positive.
+
+    Parameters
+    ----------
+    Psi : ndarray, shape (n, g)
+        g independent columns (n > g).
+
+    Returns
+    -------
+    ndarray, shape (n, g)
+        Orthonormal columns, in ascending order of their weighted mean position ``u^T W u``.
+    """
+    Q = np.linalg.qr(np.asarray(Psi, dtype=float))[0]
+    n = Q.shape[0]
+    W = np.arange(1, n + 1) / n
+    _, V = np.linalg.eigh(Q.T @ (W[:, None] * Q))
+    U = Q @ V
+    big = np.argmax(np.abs(U), axis=0)
+    return U * np.sign(U[big, np.arange(U.shape[1])])
+
+
+def subspace_members(meas_freq, meas_shapes, tolerance: float = MEASURED_GROUP_TOLERANCE) -> tuple:
+    """The measured groups compared as subspaces, with the sensor components they share.
+
+    Of each measured group (:func:`measured_groups`) the modes with a shape; a group keeps two of them
+    or more, and the components measured for all of them must outnumber them.
+
+    Returns
+    -------
+    tuple of (tuple of int, ndarray of int)
+        Per subspace: its measured modes and the sensor components that all of them have.
+    """
+    if meas_shapes is None:
+        return ()
+    valid = ~np.isnan(meas_shapes)
+    out = []
+    for g in measured_groups(meas_freq, tolerance):
+        members = tuple(j for j in g if valid[j].any())
+        if len(members) < 2:
+            continue
+        common = np.flatnonzero(np.all(valid[list(members)], axis=0))
+        if common.size > len(members):
+            out.append((members, common))
+    return tuple(out)
+
+
+def compared_shapes(meas_freq, meas_shapes, tolerance: float = MEASURED_GROUP_TOLERANCE):
+    """Measured shapes as the pairing and the residuals compare them: each measured group as one subspace.
+
+    The shapes of a measured group (:func:`subspace_members`) are replaced by the
+    :func:`canonical_basis` of their span over the components they share (NaN elsewhere): a
+    rotation of the group's shapes within their plane, as a lab's identification may deliver
+    them, changes nothing that follows.  Other modes are left as they are.
+
+    Parameters
+    ----------
+    meas_freq : array_like, shape (m,)
+    meas_shapes : ndarray, shape (m, L), or None
+        Unit norm over the valid components, NaN elsewhere.
+
+    Returns
+    -------
+    ndarray, shape (m, L), or None
+    """
+    if meas_shapes is None:
+        return None
+    out = np.array(meas_shapes, dtype=float, copy=True)
+    for members, common in subspace_members(meas_freq, meas_shapes, tolerance):
+        rows = list(members)
+        U = canonical_basis(out[np.ix_(rows, common)].T)
+        out[rows] = np.nan
+        out[np.ix_(rows, common)] = U.T
+    return out
+
+
+def subspace_macs(meas_freq, meas_shapes, model_shapes, groups, tolerance: float = MEASURED_GROUP_TOLERANCE):
+    """:func:`group_macs`, with each measured group compared as one subspace.
+
+    A measured group's rows are its subspace's MAC with each model group's: ``||Q^T U||_F^2 /
+    min(g, s)`` with U (g columns) and Q (s columns) orthonormal bases of the two, the mean
+    squared cosine of their principal angles; a single measured mode's is its MAC with the group.
+
+    Returns
+    -------
+    ndarray, shape (m, len(groups))
+        NaN for measured modes without a shape.
+    """
+    mac = group_macs(meas_shapes, model_shapes, groups)
+    for members, common in subspace_members(meas_freq, meas_shapes, tolerance):
+        U = np.linalg.qr(meas_shapes[np.ix_(list(members), common)].T)[0]  # (L, g)
+        row = np.empty(len(groups))
+        for c, Q in zip(range(len(groups)), group_bases(model_shapes[common], groups)):
+            row[c] = float(np.sum((Q.T @ U) ** 2)) / min(len(members), Q.shape[1])
+        mac[list(members)] = row
+    return mac
+
+
 @dataclass(frozen=True)
 class Pairing:
     """Pairing of the measured modes of one pose.
@@ -153,15 +293,24 @@ class Pairing:
     index : tuple of int
         Model mode (0-based, ascending frequency) of each measured mode.
     groups : tuple of tuples
-        The model group (indices) each measured mode is compared with.
+        The model modes (indices) whose span each measured mode is compared with: its model
+        group, or for a measured group compared as a subspace the model groups of all its
+        members.
+    repeated : tuple of tuples
+        The model group (repeated modes within :data:`GROUP_TOLERANCE`) of each measured mode's
+        model mode (empty: the same as ``groups``).
+    subspaces : tuple of tuples
+        The measured groups compared as one subspace (measured indices).
     """
 
     index: tuple
     groups: tuple
+    repeated: tuple = ()
+    subspaces: tuple = ()
 
 
 def pair_modes(meas_freq, model_freq, meas_shapes=None, model_shapes=None,
-               tolerance: float = GROUP_TOLERANCE) -> Pairing:
+               tolerance: float = GROUP_TOLERANCE, measured_tolerance: float = MEASURED_GROUP_TOLERANCE) -> Pairing:
     """Pair measured modes of one pose with model modes.
 
     Parameters
@@ -175,6 +324,11 @@ def pair_modes(meas_freq, model_freq, meas_shapes=None, model_shapes=None,
         NaN means no shape for that mode.
     model_shapes : ndarray or None, shape (L, K)
         Model shapes at the same sensor components.
+    tolerance : float
+        Of the model groups (:func:`model_groups`).
+    measured_tolerance : float
+        Of the measured groups (:func:`measured_groups`): what is paired, and what the result
+        compares, does not depend on the basis of a measured group's shapes.
 
     Returns
     -------
@@ -190,7 +344,7 @@ def pair_modes(meas_freq, model_freq, meas_shapes=None, model_shapes=None,
     log_ratio = np.log(fk[None, :] / fm[:, None])
     cost = log_ratio**2
     if meas_shapes is not None and model_shapes is not None:
-        mac = group_macs(meas_shapes, model_shapes, groups)  # (m, n_groups), nan where no shape
+        mac = subspace_macs(fm, meas_shapes, model_shapes, groups, measured_tolerance)  # (m, n_groups), nan: no shape
         column = np.repeat(np.arange(len(groups)), [len(g) for g in groups])  # groups are consecutive, in order
         with_shape = ~np.isnan(mac).all(axis=1)
         cost[with_shape] = (log_ratio[with_shape] / FREQUENCY_SCALE) ** 2 + 1.0 - mac[with_shape][:, column]
@@ -207,11 +361,26 @@ def pair_modes(meas_freq, model_freq, meas_shapes=None, model_shapes=None,
             chosen = sorted(index[j] for j in members)
             for j, k in zip(sorted(members, key=lambda j: fm[j]), chosen):
                 index[j] = k
-    return Pairing(tuple(int(k) for k in index), tuple(group_of[int(k)] for k in index))
+    # the members of a measured group likewise (their shapes' basis is arbitrary: the order is the frequencies')
+    for g in measured_groups(fm, measured_tolerance):
+        chosen = sorted(index[j] for j in g)
+        for j, k in zip(sorted(g, key=lambda j: (fm[j], j)), chosen):
+            index[j] = k
+    repeated = tuple(group_of[int(k)] for k in index)
+    compared = list(repeated)
+    subspaces = ()
+    if meas_shapes is not None and model_shapes is not None:
+        subspaces = tuple(members for members, _ in subspace_members(fm, meas_shapes, measured_tolerance))
+        for members in subspaces:
+            union = tuple(sorted({k for j in members for k in repeated[j]}))
+            for j in members:
+                compared[j] = union
+    return Pairing(tuple(int(k) for k in index), tuple(compared), repeated, subspaces)
 
 
 def unpaired_modes(meas_shapes, model_shapes, model_freq, mac_min: float = UNPAIRED_MAC,
-                   tolerance: float = GROUP_TOLERANCE) -> list:
+                   tolerance: float = GROUP_TOLERANCE, meas_freq=None,
+                   measured_tolerance: float = MEASURED_GROUP_TOLERANCE) -> list:
     """Measured modes whose shape resembles no model mode, whatever the frequencies.
 
     Parameters
@@ -223,6 +392,8 @@ def unpaired_modes(meas_shapes, model_shapes, model_freq, mac_min: float = UNPAI
         Model frequencies (Hz), ascending (for the groups).
     mac_min : float
         Best MAC below which a measured mode is unpaired.
+    meas_freq : array_like, shape (m,), optional
+        Measured frequencies: each measured group is judged as one subspace (:func:`subspace_macs`).
 
     Returns
     -------
@@ -230,7 +401,10 @@ def unpaired_modes(meas_shapes, model_shapes, model_freq, mac_min: float = UNPAI
         (measured mode index, its best MAC over the model groups), ascending index.
     """
     groups = model_groups(model_freq, tolerance)
-    mac = group_macs(meas_shapes, model_shapes, groups)
+    if meas_freq is None:
+        mac = group_macs(meas_shapes, model_shapes, groups)
+    else:
+        mac = subspace_macs(meas_freq, meas_shapes, model_shapes, groups, measured_tolerance)
     out = []
     for j in range(mac.shape[0]):
         if not np.isnan(mac[j]).all():

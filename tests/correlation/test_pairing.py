@@ -14,10 +14,16 @@ from srrr_pin.correlation import mac as mac_module
 from srrr_pin.correlation.pairing import (
     FREQUENCY_SCALE,
     GROUP_TOLERANCE,
+    MEASURED_GROUP_TOLERANCE,
     Pairing,
+    canonical_basis,
+    compared_shapes,
     group_macs,
+    measured_groups,
     model_groups,
     pair_modes,
+    subspace_macs,
+    unpaired_modes,
 )
 from srrr_pin.errors import SrrrPinError
 
@@ -38,7 +44,7 @@ def rotation(angle):
 # --- frequencies only -----------------------------------------------------------------------------------
 def test_all_modes_exact_frequencies():
     p = pair_modes(MODEL_F, MODEL_F)
-    assert p == Pairing(tuple(range(6)), tuple((k,) for k in range(6)))
+    assert p == Pairing(tuple(range(6)), tuple((k,) for k in range(6)), tuple((k,) for k in range(6)))
 
 
 def test_missing_measured_mode():
@@ -215,7 +221,10 @@ def test_tolerance_decides_the_groups_of_the_result():
     psi = (A[:, [1, 2]] @ rotation(0.6)).T
     assert pair_modes([19.99, 20.03], FK_PAIR, psi, A).groups == ((1, 2), (1, 2))
     p = pair_modes([19.99, 20.03], FK_PAIR, psi, A, tolerance=5e-4)
-    assert p.groups == ((p.index[0],), (p.index[1],))
+    assert p.repeated == ((1,), (2,))  # no model group: two model modes ...
+    assert p.groups == ((1, 2), (1, 2)) and p.subspaces == ((0, 1),)  # ... but one measured group, one subspace
+    p = pair_modes([19.99, 20.03], FK_PAIR, psi, A, tolerance=5e-4, measured_tolerance=1e-3)
+    assert p.groups == ((p.index[0],), (p.index[1],)) and p.subspaces == ()
     assert sorted(p.index) == [1, 2]
 
 
@@ -281,3 +290,77 @@ def test_unpaired_modes_are_the_shapes_no_model_group_resembles():
     half = model[:, 3] + local / np.linalg.norm(local) * np.linalg.norm(model[:, 3])  # MAC 0.5 with mode 4
     assert unpaired_modes(half[None, :], model, freq, mac_min=0.49) == []
     assert [j for j, _ in unpaired_modes(half[None, :], model, freq, mac_min=0.51)] == [0]
+
+
+# --- measured groups: one answer for any basis -------------------------------------------------------------
+FK_SPLIT = np.array([10.0, 20.0, 20.12, 30.0])  # modes 1 and 2 0.6 % apart: two model groups, one measured group
+
+
+def _unit_rows(psi):
+    return psi / np.linalg.norm(psi, axis=1, keepdims=True)
+
+
+def test_measured_groups_chain_modes_within_the_tolerance_in_any_order():
+    assert MEASURED_GROUP_TOLERANCE == 0.01
+    assert measured_groups([20.0, 10.0, 20.15, 20.3, 30.0]) == ((0, 2, 3),)  # chained: 20.0-20.3 is 1.5 %
+    assert measured_groups([20.0, 20.21]) == ()  # 1.04 % apart
+    assert measured_groups([]) == ()
+
+
+def test_the_canonical_basis_of_a_span_does_not_depend_on_the_basis_given():
+    rng = np.random.default_rng(3)
+    Psi = rng.standard_normal((L, 3))
+    U = canonical_basis(Psi)
+    np.testing.assert_allclose(U.T @ U, np.eye(3), atol=1e-12)
+    np.testing.assert_allclose(U @ U.T @ Psi, Psi, atol=1e-12)  # the same span
+    for seed in range(5):
+        R = np.linalg.qr(np.random.default_rng(seed).standard_normal((3, 3)))[0]
+        mixed = Psi @ R * np.array([1.0, -3.0, 0.2])  # rotated, scaled, a sign flipped
+        np.testing.assert_allclose(canonical_basis(mixed), U, atol=1e-12)
+
+
+@pytest.mark.parametrize("angle", [0.0, np.radians(35), np.radians(70), np.pi / 2])
+def test_a_measured_pair_in_any_basis_pairs_and_compares_the_same(angle):
+    """Two measured modes 0.4 % apart, the model's pair 0.6 % apart (not a model group): whatever the basis of
+    the measured pair's plane, the same pairing, the same compared shapes and the same MACs."""
+    A = orthonormal(21, 4)
+    rng = np.random.default_rng(4)
+    noisy = A[:, [1, 2]] + 0.05 * rng.standard_normal((L, 2))  # the measured plane, not quite the model's
+    psi0 = _unit_rows(np.vstack([A[:, 0], noisy.T, A[:, 3]]))
+    psi = psi0.copy()
+    psi[1:3] = _unit_rows((noisy @ rotation(angle)).T)
+    meas_f = [10.1, 19.95, 20.03, 29.8]
+    ref = pair_modes(meas_f, FK_SPLIT, compared_shapes(meas_f, psi0), A)
+    p = pair_modes(meas_f, FK_SPLIT, compared_shapes(meas_f, psi), A)
+    assert p == ref
+    assert p.index == (0, 1, 2, 3) and p.groups == ((0,), (1, 2), (1, 2), (3,)) and p.subspaces == ((1, 2),)
+    np.testing.assert_allclose(compared_shapes(meas_f, psi), compared_shapes(meas_f, psi0), atol=1e-12)
+    groups = model_groups(FK_SPLIT)
+    np.testing.assert_allclose(subspace_macs(meas_f, psi, A, groups), subspace_macs(meas_f, psi0, A, groups),
+                               atol=1e-12)
+    # vector by vector the MACs do depend on the basis (what the subspace avoids)
+    if 0.3 < angle < 1.3:
+        assert np.abs(group_macs(psi, A, groups) - group_macs(psi0, A, groups)).max() > 0.1
+
+
+def test_a_measured_group_s_mac_is_the_mean_squared_cosine_of_its_principal_angles():
+    A = orthonormal(22, 4)
+    plane = A[:, [1, 2]] @ np.array([[1.0, 0.0], [0.0, 1.0]]) + 0.3 * A[:, [0, 3]]
+    psi = _unit_rows(np.vstack([A[:, 0], plane.T, A[:, 3]]))
+    mac = subspace_macs([10.0, 20.0, 20.05, 30.0], psi, A, model_groups(FK_SPLIT))
+    Q = np.linalg.qr(plane)[0]
+    cosines = np.linalg.svd(A[:, [1, 2]].T @ Q, compute_uv=False)
+    assert mac[1, 1] == pytest.approx(np.mean(cosines**2), rel=1e-12)
+    assert mac[2, 1] == mac[1, 1]
+    # against the single model mode 1 (group (1,)) the whole of that mode within the measured plane
+    assert mac[1, 1] <= 1.0 and mac[1, 0] == pytest.approx(np.sum((Q.T @ A[:, 0]) ** 2), rel=1e-12)
+
+
+def test_unpaired_modes_judge_a_measured_group_as_one_subspace():
+    A = orthonormal(23, 4)
+    psi = _unit_rows((A[:, [1, 2]] @ rotation(np.radians(45))).T)
+    meas_f = [20.0, 20.06]
+    # vector by vector each rotated shape is half of each model mode: below 0.6 against both ...
+    assert unpaired_modes(psi, A, FK_SPLIT, mac_min=0.6) == [(0, pytest.approx(0.5)), (1, pytest.approx(0.5))]
+    # ... as a subspace the plane is the model's
+    assert unpaired_modes(psi, A, FK_SPLIT, mac_min=0.6, meas_freq=meas_f) == []

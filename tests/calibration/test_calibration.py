@@ -286,12 +286,14 @@ def test_paired_gain_needs_the_modes_to_agree():
     assert paired_gain(fit(base), fit(base)) == 0.0
 
 
-def test_a_combination_asked_for_again_is_fitted_once():
-    """A swap or a backward step that asks for a combination fitted before gets that fit back."""
+def test_a_combination_asked_for_again_is_fitted_again_only_from_a_start_far_away():
+    """A swap or a backward step that asks for a combination fitted before, from a start near one it was
+    fitted from, gets that fit back; from a start far away (a poor local minimum's basin left) it is fitted
+    again, and the better fit stands for it."""
     from types import SimpleNamespace
 
     from srrr_pin.calibration.candidates import Spec, candidate_library
-    from srrr_pin.calibration.jobs import FitJob, Fitter
+    from srrr_pin.calibration.jobs import START_DISTANCE, FitJob, Fitter
 
     class Runner:
         def __init__(self):
@@ -300,18 +302,30 @@ def test_a_combination_asked_for_again_is_fitted_once():
         def call(self, function, arguments, done=None):
             jobs = [job for _, job in arguments]
             self.asked.append([j.spec.name for j in jobs])
-            return [SimpleNamespace(spec=j.spec, start=j.start) for j in jobs]
+            # a fit "ends" where it starts; the farther from k = 1e6, the worse its objective
+            return [SimpleNamespace(spec=j.spec, start=j.start, x=j.start,
+                                    train=SimpleNamespace(log_likelihood_score=lambda s=j.start: float(
+                                        np.sum(np.abs(np.log(s / 1e6))))))
+                    for j in jobs]
 
+    assert START_DISTANCE == 1.0
     a, b, c = candidate_library(["joint_compliance"])[:3]
     runner = Runner()
     fitter = Fitter(None, runner)
     ab, ac = Spec((a, b)), Spec((a, c))
-    first = fitter([FitJob(ab, np.zeros(2)), FitJob(ac, np.ones(2)), FitJob(ab, np.ones(2))], 1)
+    near, far = np.full(2, 1e5), np.full(2, 2e5)  # a factor 2: ln 2 = 0.69 apart, near
+    first = fitter([FitJob(ab, near), FitJob(ac, far), FitJob(ab, far)], 1)
     assert runner.asked == [[ab.name, ac.name]]  # the repeated combination once, from its first start
-    assert first[0] is first[2] and first[0].start.tolist() == [0.0, 0.0]
-    again = fitter([FitJob(ac, np.zeros(2)), FitJob(Spec((a,)), np.zeros(1))], "backward")
+    assert first[0] is first[2] and first[0].start.tolist() == near.tolist()
+    again = fitter([FitJob(ac, near), FitJob(Spec((a,)), np.full(1, 1e5))], "backward")
     assert runner.asked[1] == [Spec((a,)).name] and again[0] is first[1]
+    # from a start e^1.6 away: fitted again; the better objective kept, under the step that first asked
+    better = fitter([FitJob(ab, np.full(2, 5e5))], 3)
+    assert runner.asked[2] == [ab.name] and better[0].start.tolist() == [5e5, 5e5]
+    worse = fitter([FitJob(ab, np.full(2, 1e3))], 3)
+    assert runner.asked[3] == [ab.name] and worse[0] is better[0]
     assert [(step, f.spec.name) for step, f in fitter.log] == [(1, ab.name), (1, ac.name), ("backward", a.name)]
+    assert fitter.log[0][1] is better[0] and fitter.n_fits == 5
 
 
 def test_scatter_noise_sees_noise_not_a_mode_s_offset():

@@ -8,6 +8,7 @@ from scipy.optimize import lsq_linear
 from .evaluator import Evaluator
 from .fit import FD_STEP, Fit, fit_spec
 from .metrics import Metrics, metrics, pooled_metrics
+from .priors import prior_jacobian, prior_rows
 
 
 def cv_folds(names, n_folds: int = 4) -> list:
@@ -82,8 +83,8 @@ def cross_validate(ev: Evaluator, full: Fit, folds, refit: str = "gauss-newton")
     for held in folds:
         train = [n for n in ev.poses if n not in held]
         if spec.params and train and refit == "gauss-newton":
-            J = np.vstack([J_pose[n] for n in train])
-            r = np.concatenate([r_pose[n] for n in train])
+            J = np.vstack([J_pose[n] for n in train] + [prior_jacobian(spec)])  # MAP, as the fit
+            r = np.concatenate([r_pose[n] for n in train] + [prior_rows(spec, z_full)])
             x = spec.to_x(z_full + bounded_gauss_newton_step(J, r, lo - z_full, hi - z_full))
         elif spec.params and train:
             x = fit_spec(ev, weights, train, x0=full.x, max_outer=1, max_nfev=8, estimate_noise=False).x

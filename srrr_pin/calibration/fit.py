@@ -9,7 +9,7 @@ noise levels estimated from the residuals; uncertainties from the Jacobian.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from scipy.optimize import least_squares
@@ -17,6 +17,7 @@ from scipy.optimize import least_squares
 from .candidates import Spec, strength_path
 from .evaluator import Evaluator
 from .metrics import Metrics, metrics
+from .priors import implausible, prior_jacobian, prior_rows
 from .residuals import Weights
 
 #: Relative step of the finite differences of dK, dM (in log-parameters).
@@ -45,6 +46,9 @@ class Fit:
         Pooled metrics of the poses left out of the fit (:func:`cross_validate`).
     cv_score : float or None
         ``cv.log_likelihood_score()``.
+    implausible : list of str
+        Parameters beyond what their prior deems plausible (:func:`~srrr_pin.calibration.priors.implausible`):
+        such a fit is never selected.
     """
 
     spec: Spec
@@ -58,6 +62,7 @@ class Fit:
     pairing: dict
     cv: Metrics | None = None
     cv_score: float | None = None
+    implausible: list = field(default_factory=list)
 
     @property
     def n_params(self) -> int:
@@ -120,7 +125,8 @@ def start_values(ev: Evaluator, names, weights: Weights, n_new: int | None = Non
         z[new] = z_path
         trial = ev.spec.to_x(z)
         pairing = ev.pair(trial, names)
-        cost = float(np.sum(ev.residual(ev.spec.to_z(trial), weights, pairing, names) ** 2))
+        z = ev.spec.to_z(trial)
+        cost = float(np.sum(ev.residual(z, weights, pairing, names) ** 2) + np.sum(prior_rows(ev.spec, z) ** 2))
         if cost < best_cost:
             best, best_cost = trial, cost
     return best
@@ -226,11 +232,18 @@ def _fit_stage(ev: Evaluator, weights: Weights, names, x0, max_outer, max_nfev, 
     scale = np.array([1.0 if p.log else 0.05 for p in spec.params])
     if estimate_noise:
         weights = noise_weights(ev, spec.to_x(z), pairing, names, len(z), weights)
+    prior_J = prior_jacobian(spec)
+
+    def residual(zz, w):  # MAP: the data's weighted residuals and the priors' rows
+        return np.concatenate([ev.residual(zz, w, None, names), prior_rows(spec, zz)])
+
+    def jacobian(zz, w, pr=None):
+        return np.vstack([ev.jacobian(zz, w, pr, names, FD_STEP), prior_J])
+
     for _ in range(max_outer if spec.params else 0):
         # modes are re-paired at every evaluation: they follow their shapes when they cross
-        chi2_start = float(np.sum(ev.residual(z, weights, None, names) ** 2))
-        res = least_squares(lambda zz, w=weights: ev.residual(zz, w, None, names), z,
-                            jac=lambda zz, w=weights: ev.jacobian(zz, w, None, names, FD_STEP),
+        chi2_start = float(np.sum(residual(z, weights) ** 2))
+        res = least_squares(lambda zz, w=weights: residual(zz, w), z, jac=lambda zz, w=weights: jacobian(zz, w),
                             bounds=(lo, hi), method="trf", x_scale=scale, max_nfev=max_nfev,
                             xtol=1e-6, ftol=run_ftol(chi2_start), gtol=1e-8)
         z_new = res.x
@@ -250,9 +263,10 @@ def _fit_stage(ev: Evaluator, weights: Weights, names, x0, max_outer, max_nfev, 
     train = metrics(ev, x, pairing, names)
     std = np.full(len(z), np.nan)
     if len(z):
-        std_z = z_standard_deviations(ev.jacobian(z, weights, pairing, names, FD_STEP))
+        std_z = z_standard_deviations(jacobian(z, weights, pairing))
         std = np.array([xi * s if p.log else s for p, xi, s in zip(spec.params, x, std_z)])
     at_bounds = [f"{p.key}{'' if p.index is None else p.index}" for p, zi, a, b in zip(spec.params, z, lo, hi)
                  if min(zi - a, b - zi) < 1e-3 * max(1.0, b - a)]
-    return Fit(spec, x, std, train, weights.sigma_f, weights.sigma_s, bic(train, len(z)), at_bounds, pairing)
+    return Fit(spec, x, std, train, weights.sigma_f, weights.sigma_s, bic(train, len(z)), at_bounds, pairing,
+               implausible=implausible(spec, x))
 

@@ -96,10 +96,15 @@ def choose(scores: dict, library, overall: int = 3) -> list:
 
 
 def pair_jobs(step_fits, current: Fit, max_effects: int) -> list:
-    """Two additions at once: every compatible pair of the best fitted ones, from their values."""
+    """Two additions at once: every compatible pair of the best fitted ones, from two starts each.
+
+    From the two fits' values combined, and from the current fit's values with the new candidates at
+    their own start values: each alone may take the part of the residual that the other explains, and
+    their values combined then start the pair far from where it ends.
+    """
     jobs = []
     n_cur = len(current.spec.candidates)
-    top = sorted(step_fits, key=lambda f: f.cv_score)[:PAIR_SOURCES]
+    top = sorted((f for f in step_fits if not f.implausible), key=lambda f: f.cv_score)[:PAIR_SOURCES]
     for i, fa in enumerate(top):
         for fb in top[i + 1:]:
             spec, new_b = fa.spec, fb.spec.candidates[n_cur:]
@@ -111,6 +116,7 @@ def pair_jobs(step_fits, current: Fit, max_effects: int) -> list:
                 spec = spec.plus(c)
             else:
                 jobs.append(FitJob(spec, np.concatenate([fa.x, fb.x[len(current.x):]])))
+                jobs.append(FitJob(spec, np.concatenate([current.x, Spec(spec.candidates[n_cur:]).x0()])))
     return jobs
 
 
@@ -197,7 +203,10 @@ def forward_step(library, current: Fit, step: int, max_effects: int, fitter: Fit
     if step > 1:
         more += swap_jobs(chosen, scores, starts, current)
     step_fits += fitter(more, step, f"step {step}: pairs and swaps")
-    best = simplest_as_good(step_fits)
+    plausible = [f for f in step_fits if not f.implausible]  # a proxy at an implausible value never explains
+    if not plausible:
+        return None, scores
+    best = simplest_as_good(plausible)
     return (best if significantly_better(best, current) else None), scores
 
 
@@ -205,7 +214,9 @@ def backward(current: Fit, fitter: Fitter) -> Fit:
     """Drop any selected effect the others explain as well without it (:func:`not_worse`)."""
     while len(current.spec.candidates) > 1:
         jobs = [FitJob(current.spec.without(k), current.values_without(k)) for k in range(len(current.spec.candidates))]
-        reduced = fitter(jobs, "backward", "backward pass")
+        reduced = [f for f in fitter(jobs, "backward", "backward pass") if not f.implausible]
+        if not reduced:
+            break
         best = min(reduced, key=lambda f: f.cv_score)
         if not not_worse(best, current):
             break

@@ -260,6 +260,10 @@ class Strength:
     weak : float or None
         The vanishing strength at which the screening's superset model holds every
         candidate of the family (None: the family needs no superset record).
+    prior_sd : float or None
+        Standard deviation of a normal prior on the internal value (the log of the value for
+        a log-parameter) about ``neutral``'s: what is plausible for this robot (a datasheet's
+        E within a few %).  None: every value within the bounds is as plausible.
     """
 
     key: str
@@ -271,6 +275,7 @@ class Strength:
     sign: int = 0
     neutral: float = 1.0
     weak: float | None = None
+    prior_sd: float | None = None
 
     # kept under calibration's names: a Strength is the parameter of a candidate
     @property
@@ -348,6 +353,9 @@ MASS = (0.5, 1.0e-3, 30.0)  # kg
 INERTIA = (1.0e-3, 1.0e-7, 0.1)  # kg m^2
 FACTOR = (0.8, 0.05, 5.0)
 D_PLATE = (1.0e5, 1.0e2, 1.0e10)  # N m: start, lower, upper (the 10 mm plate: 6.6e3)
+#: A specified alloy's E and density are known within a few %: the prior's standard deviation of their log
+#: (5 %: aluminium alloys' E spans 68-73 GPa, their density 2.66-2.85 t/m^3).
+MATERIAL_PRIOR_SD = 0.05
 #: Vanishing strengths of the screening's superset model: a spring this stiff changes f1-f6 by ~1e-5.
 K_WEAK_JOINT, K_WEAK_FOOT, M_WEAK, I_WEAK = 1.0e10, 1.0e12, 1.0e-6, 1.0e-9
 
@@ -399,7 +407,8 @@ FAMILY_TABLE = (
            "bounds 0.05 .. 5 times it)"),
     Family("material", Material,
            {"E_factor": (False, "positive"), "density_factor": (False, "positive")},
-           (Strength("E_factor", 1.0, 0.3, 3.0), Strength("density_factor", 1.0, 0.3, 3.0)),
+           (Strength("E_factor", 1.0, 0.3, 3.0, prior_sd=MATERIAL_PRIOR_SD),
+            Strength("density_factor", 1.0, 0.3, 3.0, prior_sd=MATERIAL_PRIOR_SD)),
            "robot", "factors on E (G follows) and on the rods' density"),
 )
 #: family name -> its row of :data:`FAMILY_TABLE`.
@@ -410,10 +419,13 @@ FAMILIES = {f.name: f.record for f in FAMILY_TABLE}
 
 def family_table_markdown() -> str:
     """The family table as the docs show it (``docs/effects.md``)."""
-    lines = ["| family | meaning | site | parameter: start, bounds (calibration) |", "| --- | --- | --- | --- |"]
+    lines = ["| family | meaning | site | parameter: start, bounds, prior (calibration) |", "| --- | --- | --- | --- |"]
     for f in FAMILY_TABLE:
         params = "; ".join(f"{p.key}{'' if p.index is None else f'[{p.index}]'}: {p.start:g}, "
-                           f"[{p.lower:g}, {p.upper:g}]{'' if p.log else ' (linear)'}" for p in f.strengths)
+                           f"[{p.lower:g}, {p.upper:g}]{'' if p.log else ' (linear)'}"
+                           + ("" if p.prior_sd is None else
+                              f", prior: log-normal about {p.neutral:g}, sd {p.prior_sd:g} of the log")
+                           for p in f.strengths)
         lines.append(f"| `{f.name}` | {f.meaning} | {f.site} | {params} |")
     return "\n".join(lines)
 

@@ -197,12 +197,13 @@ def canonical_basis(Psi) -> np.ndarray:
     Returns
     -------
     ndarray, shape (n, g)
-        Orthonormal columns, in ascending order of their weighted mean position ``u^T W u``.
+        Orthonormal columns, in descending order of their weighted mean position ``u^T W u``.
     """
     Q = np.linalg.qr(np.asarray(Psi, dtype=float))[0]
     n = Q.shape[0]
     W = np.arange(1, n + 1) / n
-    _, V = np.linalg.eigh(Q.T @ (W[:, None] * Q))
+    # the eigenvectors of Q^T W Q are the right singular vectors of W^(1/2) Q (no eigen solver outside core.modal)
+    V = np.linalg.svd(np.sqrt(W)[:, None] * Q, full_matrices=False)[2].T
     U = Q @ V
     big = np.argmax(np.abs(U), axis=0)
     return U * np.sign(U[big, np.arange(U.shape[1])])

@@ -15,7 +15,7 @@ import scipy.linalg as sla
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from ..errors import MechanismWarning
+from ..errors import MechanismWarning, SrrrPinError
 from .memory import pick_solver
 
 #: Below this many coordinates the dense LAPACK solver is used (exact, never misses a mode).
@@ -368,20 +368,40 @@ def natural_frequencies(model, pose, n_modes: int = 6) -> np.ndarray:
     return compute_modes(model, data, n_modes)[0]
 
 
+def check_mode_count(model, n_modes, flag: str = "n_modes") -> int:
+    """``n_modes`` as an int in ``1..model.n_dof``.
+
+    Raises
+    ------
+    SrrrPinError
+        Another value (``flag`` names it in the message: ``--modes`` on the command line).
+    """
+    if isinstance(n_modes, bool) or not isinstance(n_modes, (int, np.integer)) or not 1 <= n_modes <= model.n_dof:
+        raise SrrrPinError(f"{flag} must lie in 1..{model.n_dof}, got {n_modes}")
+    return int(n_modes)
+
+
 def predict(model, poses, n_modes: int, progress: bool = False) -> list:
     """Frequencies of ``model`` at each pose, one solution per pose.
 
     With joint dampers (``model.dampers``) the modes are the complex ones (:func:`compute_complex_modes`),
-    and each row has their ``damping_ratio`` too.
+    and each row has their ``damping_ratio`` too; with a proportional law only (``model.damping``) each
+    row has the ratios the law gives the real modes.
 
     Returns
     -------
     list of dict
         ``{"pose": name, "dof": coordinates, "freq_hz": [f1, ..., fN]}`` per pose (and ``damping_ratio``
-        with joint dampers, and ``overdamped_roots`` (1/s) when some motions do not oscillate).
+        with damping, and ``overdamped_roots`` (1/s) when some motions do not oscillate).
+
+    Raises
+    ------
+    SrrrPinError
+        ``n_modes`` not in ``1..model.n_dof``.
     """
     from .model import set_pose
 
+    check_mode_count(model, n_modes)
     data = model.createData()
     out = []
     iterator = poses
@@ -402,5 +422,8 @@ def predict(model, poses, n_modes: int, progress: bool = False) -> list:
             out.append(row)
             continue
         f, _ = compute_modes(model, data, n_modes)
-        out.append({"pose": pose.name, "dof": model.n_dof, "freq_hz": [float(x) for x in f]})
+        row = {"pose": pose.name, "dof": model.n_dof, "freq_hz": [float(x) for x in f]}
+        if model.damping is not None:
+            row["damping_ratio"] = [float(z) for z in model.damping_ratios(row["freq_hz"])]
+        out.append(row)
     return out

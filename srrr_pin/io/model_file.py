@@ -60,6 +60,37 @@ def load_model(path, elements_per_rod: int | None = None, mass: str | None = Non
     return model_from_dict(obj, str(path), elements_per_rod, mass)
 
 
+def make_model(path=None, elements_per_rod: int | None = None, mass: str | None = None) -> Model:
+    """The model of the model file ``path`` (:func:`load_model`), or without one the stated robot with
+    ``elements_per_rod`` (default 10) and ``mass`` (default ``'consistent'``): what ``--model``, ``--elements``
+    and ``--mass`` select."""
+    if path is not None:
+        return load_model(path, elements_per_rod, mass)
+    return build_model(elements_per_rod=10 if elements_per_rod is None else elements_per_rod,
+                       mass=mass or "consistent")
+
+
+def write_urdf(path, model: Model | None = None, flag: str = "--out") -> Path:
+    """Write the generated URDF of ``model`` (default: the stated 4SRRR) to ``path``, whole or not at all: the
+    4SRRR's, with the arm's links and joints when ``model`` has an arm
+    (:func:`srrr_pin.arm.urdf.model_urdf_string`).
+
+    Raises
+    ------
+    SrrrPinError
+        ``path`` is a folder, or its folder does not exist (:func:`~srrr_pin.io.outputs.check_output_file`;
+        ``flag`` names it).
+    """
+    from ..arm.urdf import model_urdf_string
+    from .outputs import atomic_file, check_output_file
+
+    path = check_output_file(path, flag)
+    text = model_urdf_string(model)
+    with atomic_file(path) as tmp:
+        tmp.write_text(text)
+    return path
+
+
 def save_model(model: Model, path) -> Path:
     """Write ``model`` as a model file."""
     path = Path(path)

@@ -52,6 +52,28 @@ def check_output_folder(path, outputs, flag: str = "--out") -> Path:
     return path
 
 
+def check_output_file(path, flag: str = "--out") -> Path:
+    """Raise a clear error now, before the work, if the file ``path`` cannot be written.
+
+    Parameters
+    ----------
+    path : str or Path
+    flag : str
+        How the user named the file, for the message.
+
+    Raises
+    ------
+    SrrrPinError
+        ``path`` is a folder, or the folder it goes in does not exist.
+    """
+    path = Path(path)
+    if path.is_dir():
+        raise SrrrPinError(f"{flag} {path}: is a folder; give a file name")
+    if not path.absolute().parent.is_dir():
+        raise SrrrPinError(f"{flag} {path}: folder {path.absolute().parent} does not exist")
+    return path
+
+
 @contextlib.contextmanager
 def atomic_folder(path):
     """Yield a temporary folder beside ``path``; on success it replaces ``path``, on any failure it goes."""

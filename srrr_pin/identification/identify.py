@@ -512,3 +512,40 @@ def identify_folder(path, band=None, leave_out_nodes=(), parameters=None, **opti
     frf_data = read_frf_folder(path, leave_out_nodes=leave_out_nodes or (), parameters=parameters)
     lo, hi = band if band is not None else default_band(frf_data)
     return identify(frf_data, lo, hi, **options)
+
+
+def identify_into(path, out, band=None, leave_out_nodes=(), pictures: bool = True, parameters=None) -> tuple:
+    """The FRF folder ``path`` identified (:func:`identify_folder`) and written, whole or not at all, as the
+    measured-data folder ``out`` (:func:`~srrr_pin.identification.output.write_identification`): what
+    ``srrr-pin identify`` does, ``out`` checked before the work.
+
+    Returns
+    -------
+    measured : MeasuredData
+    report : Report
+    written : dict
+        What :func:`~srrr_pin.identification.output.write_identification` wrote (paths under ``out``).
+
+    Raises
+    ------
+    SrrrPinError
+        ``out`` that cannot take the result (:func:`~srrr_pin.io.outputs.check_output_folder`); ``path``
+        that is not an FRF folder (no subfolder ``frf/``); the errors of :func:`identify_folder`.
+    """
+    from pathlib import Path
+
+    from ..errors import SrrrPinError
+    from ..io.outputs import atomic_folder, check_output_folder
+    from ..io.uff.dataset58 import is_frf_folder
+    from .output import OUTPUTS, write_identification
+
+    check_output_folder(out, OUTPUTS)
+    if not is_frf_folder(path):
+        raise SrrrPinError(f"{path}: not an FRF folder (no subfolder frf/ with frf/<pose>.uff per pose)")
+    measured, report = identify_folder(path, band, leave_out_nodes, parameters)
+    with atomic_folder(out) as tmp:
+        written = write_identification(tmp, measured, report, pictures=pictures)
+    final = Path(out)
+    written = {"data": final, "report": final / written["report"].name,
+               "pictures": [final / p.name for p in written["pictures"]]}
+    return measured, report, written

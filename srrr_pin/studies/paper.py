@@ -1,4 +1,5 @@
-"""The paper's reference numbers (Tables 2 and 3) and our side-by-side comparison.
+"""The paper's reference numbers (Tables 2 and 3) and our side-by-side comparison, and its Fig. 7 (our
+mode shapes against the independent OpenSeesPy model's, :func:`fe_mac_at_poses`).
 
 Where our numbers differ from the paper's we say so and quantify it; the
 defaults stay the stated parameters.  What we found (``srrr-pin paper``):
@@ -351,3 +352,42 @@ def format_table3(rows, label: str = "t = 10, stated parameters", hybrid: bool =
                        + f"{err:11.4f}{'/' if it is None else str(it):>6s}{sec:9.3f}")
         out.append("")
     return "\n".join(out).rstrip()
+
+
+def fe_mac_at_poses(model, poses=POSES, n_modes: int = 6, out=None) -> list:
+    """Paper Fig. 7: the MAC of our first ``n_modes`` against the OpenSeesPy reference's at each named pose
+    of ``poses`` (each once; :func:`~srrr_pin.references.fe_mac.fe_mac`), the picture written to ``out``
+    (PNG) when given: what ``srrr-pin mac`` does.
+
+    Returns
+    -------
+    list of FeMac
+        One per pose.
+
+    Raises
+    ------
+    SrrrPinError
+        ``out`` in a folder that does not exist; a model without the consistent mass (the reference's);
+        ``n_modes`` out of range.
+    """
+    from pathlib import Path
+
+    from ..core.kinematics import named_pose
+    from ..core.model import set_pose
+    from ..errors import SrrrPinError
+    from ..references.fe_mac import fe_mac, fig7
+
+    if out is not None and not Path(out).parent.is_dir():
+        raise SrrrPinError(f"--out {out}: directory {Path(out).parent} does not exist")
+    if model.mass != "consistent":
+        raise SrrrPinError("--mass: the OpenSees reference uses the consistent mass; leave --mass out")
+    if not 1 <= n_modes <= model.n_dof:
+        raise SrrrPinError(f"--modes must lie in 1..{model.n_dof}, got {n_modes}")
+    results = []
+    for name in dict.fromkeys(poses):
+        data = model.createData()
+        set_pose(model, data, named_pose(name, model.parameters))
+        results.append(fe_mac(model, data, n_modes))
+    if out is not None:
+        fig7(results, out)
+    return results

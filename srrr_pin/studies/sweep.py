@@ -357,7 +357,16 @@ def run_sweep(spec: dict, scheduler: str | None = None, workers: int = 2, proces
         Use this client instead (its cluster is left running).
     source : str
         Names the spec in errors (e.g. its path).
+
+    Raises
+    ------
+    SrrrPinError
+        ``workers`` below 1.
+    SweepSpecError
+        A bad spec (:func:`expand`).
     """
+    if workers < 1:
+        raise SrrrPinError(f"--workers must be >= 1, got {workers}")
     designs, settings = expand(spec, source)
     bar = None
     if progress:
@@ -440,3 +449,29 @@ def _write_results(out: Path, result: SweepResult) -> None:
                for d, r in zip(result.designs, result.results)]
     json_path.write_text(json.dumps({"scheduler": result.scheduler, "seconds": round(result.seconds, 4),
                                      "designs": summary}, indent=2) + "\n")
+
+
+def sweep_to_folder(spec_path, out, scheduler: str | None = None, workers: int = 2, progress: bool = False) -> tuple:
+    """The sweep of the file ``spec_path`` (:func:`load_spec`, :func:`run_sweep`) written to the folder ``out``
+    (:func:`write_results`): what ``srrr-pin sweep`` does, ``out`` checked before the work.
+
+    Returns
+    -------
+    result : SweepResult
+    paths : list of Path
+
+    Raises
+    ------
+    SrrrPinError
+        ``workers`` below 1; ``out`` that cannot take the result
+        (:func:`~srrr_pin.io.outputs.check_output_folder`).
+    SweepSpecError
+        A bad spec.
+    """
+    from ..io.outputs import check_output_folder
+
+    if workers < 1:
+        raise SrrrPinError(f"--workers must be >= 1, got {workers}")
+    check_output_folder(out, OUTPUTS)
+    result = run_sweep(load_spec(spec_path), scheduler, workers=workers, progress=progress, source=str(spec_path))
+    return result, write_results(out, result)

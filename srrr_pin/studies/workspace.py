@@ -352,3 +352,44 @@ def write_map(out_dir, wmap: WorkspaceMap) -> list:
             fig = plot_mode(wmap, mode)
             fig.savefig(tmp / name, dpi=110)
     return [out / n for n in ["map.csv", *pictures]]
+
+
+def workspace_map(model, out, pose: str = "paper1", xy_range: str = DEFAULT_XY_RANGE, z: float | None = None,
+                  n_modes: int = 6, exact: bool = False, rod_modes: int | None = None,
+                  quantity: str = "frequencies", progress: bool = False) -> tuple:
+    """The map of ``model`` over the grid ``xy_range`` (x and y alike, ``MIN:MAX:STEP``) around the named pose
+    ``pose`` (:func:`compute_map`), written to the folder ``out`` (:func:`write_map`): what ``srrr-pin map``
+    does, its checks made before the work.
+
+    Returns
+    -------
+    wmap : WorkspaceMap
+    paths : list of Path
+        ``map.csv`` and the pictures.
+
+    Raises
+    ------
+    SrrrPinError
+        ``out`` that cannot take the map (:func:`~srrr_pin.io.outputs.check_output_folder`).
+    WorkspaceError
+        A bad range, a plane ``z`` that is not finite, ``n_modes`` out of range, ``rod_modes`` below 0, a
+        tool compliance map of a model without an arm; the errors of :func:`compute_map`.
+    """
+    from ..io.outputs import check_output_folder
+    from .fastpath import DEFAULT_ROD_MODES
+
+    check_output_folder(out, OUTPUTS)
+    xs = parse_range(xy_range, "--xy-range")
+    if z is not None and not math.isfinite(z):
+        raise WorkspaceError(f"--z must be finite, got {z!r}")
+    if not 1 <= n_modes <= model.n_dof:
+        raise WorkspaceError(f"--modes must lie in 1..{model.n_dof}, got {n_modes}")
+    rod_modes = DEFAULT_ROD_MODES if rod_modes is None else rod_modes
+    if rod_modes < 0:
+        raise WorkspaceError(f"--rod-modes must be an integer >= 0, got {rod_modes!r}")
+    if quantity == "tool_compliance_z" and model.arm is None:
+        raise WorkspaceError("--quantity tool_compliance_z: the model has no arm; give a model file with an 'arm' "
+                             "object (--model)")
+    wmap = compute_map(model, pose, xs, xs, DEFAULT_Z[pose] if z is None else z, n_modes, exact=exact,
+                       rod_modes=rod_modes, progress=progress, quantity=quantity)
+    return wmap, write_map(out, wmap)

@@ -22,6 +22,7 @@ from .motion import (
     segment_transform,
 )
 from .scene import (
+    animate,
     animation_html,
     build_scene,
     close_visualizer,
@@ -34,8 +35,9 @@ from .scene import (
 )
 
 __all__ = [
-    "CHROMIUM_FLAGS", "DEFAULT_FRACTION", "DISPLAY_PERIOD_S", "KEYFRAMES_PER_PERIOD", "ModeMotion", "animation_html",
-    "build_scene", "check_mode_numbers", "check_scale", "close_visualizer", "empty_scene_html", "find_chromium",
-    "inline_html", "mode_motions", "page_commands", "page_from_scene", "platform_frame", "platform_motion",
-    "render_png", "robot_size", "rod_samples", "rotation_between", "segment_transform", "serve", "write_animation",
+    "CHROMIUM_FLAGS", "DEFAULT_FRACTION", "DISPLAY_PERIOD_S", "KEYFRAMES_PER_PERIOD", "ModeMotion", "animate",
+    "animation_html", "build_scene", "check_mode_numbers", "check_scale", "close_visualizer", "empty_scene_html",
+    "find_chromium", "inline_html", "mode_motions", "page_commands", "page_from_scene", "platform_frame",
+    "platform_motion", "render_png", "robot_size", "rod_samples", "rotation_between", "segment_transform", "serve",
+    "write_animation",
 ]

@@ -63,6 +63,8 @@ from .motion import (
     ROD_COLOR,
     WALL_COLOR,
     _rest_rotation,
+    check_mode_numbers,
+    check_scale,
     mode_motions,
     platform_frame,
     platform_motion,
@@ -419,6 +421,47 @@ def serve(model, data, modes, scale: float = 1.0, zmq_url=None, block: bool = Tr
         raise
     close_visualizer(vis)
     return None
+
+
+def animate(model, pose="paper1", modes=(1,), scale: float = 1.0, out=None, live: bool = False, zmq_url=None):
+    """What ``srrr-pin animate`` does: ``modes`` of ``model`` at ``pose`` (a named pose or a Pose) as the static
+    page ``out`` (:func:`write_animation`), or live in a meshcat server until Ctrl-C (``live``, :func:`serve`;
+    with ``out`` the page is written too).
+
+    Returns
+    -------
+    data : Data
+        At the pose, with the modes solved (``data.freq_hz``).
+    modes : list of int
+        The mode numbers, checked.
+
+    Raises
+    ------
+    SrrrPinError
+        Neither ``out`` nor ``live``; ``out`` in a folder that does not exist; a bad ``scale`` or mode number.
+    """
+    from ..core.kinematics import named_pose
+    from ..core.model import set_pose
+
+    if out is None and not live:
+        raise SrrrPinError("animate: give --out FILE.html (a static page) or --serve (a live meshcat server)")
+    if out is not None and not Path(out).parent.is_dir():
+        raise SrrrPinError(f"--out {out}: directory {Path(out).parent} does not exist")
+    try:
+        scale = check_scale(scale)
+    except SrrrPinError as exc:
+        raise SrrrPinError(f"--scale: {exc}") from None
+    try:
+        modes = check_mode_numbers(modes, model.n_dof)
+    except SrrrPinError as exc:
+        raise SrrrPinError(f"--mode: {exc}") from None
+    data = model.createData()
+    set_pose(model, data, named_pose(pose, model.parameters) if isinstance(pose, str) else pose)
+    if live:
+        serve(model, data, modes, scale, zmq_url=zmq_url, out=out)
+    else:
+        write_animation(out, model, data, modes, scale)
+    return data, modes
 
 
 def _wait_until_interrupted() -> None:

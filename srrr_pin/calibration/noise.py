@@ -7,11 +7,16 @@ import numpy as np
 from .fit import Fit
 
 
-def repeated_pair_noise(measured, fit: Fit) -> float | None:
+def repeated_pair_noise(measured, fit: Fit, with_count: bool = False):
     """Relative frequency noise from measured modes paired into one repeated model group.
 
     At a symmetric pose two measured modes of a repeated pair differ only by noise:
     their relative split d has E[d^2] = 2 sigma^2.  Needs at least two such pairs.
+
+    Returns
+    -------
+    float or None, or (float or None, int) with ``with_count``
+        The relative noise, and the number of pairs (each one degree of freedom).
     """
     splits = []
     for name, pr in fit.pairing.items():
@@ -23,9 +28,8 @@ def repeated_pair_noise(measured, fit: Fit) -> float | None:
         for fs in seen.values():
             if len(fs) == 2:
                 splits.append((fs[1] - fs[0]) / (0.5 * (fs[0] + fs[1])))
-    if len(splits) < 2:
-        return None
-    return float(np.sqrt(np.mean(np.square(splits)) / 2.0))
+    sigma = None if len(splits) < 2 else float(np.sqrt(np.mean(np.square(splits)) / 2.0))
+    return (sigma, len(splits)) if with_count else sigma
 
 
 def scatter_noise(fit: Fit, min_dof: int = 5) -> tuple:
@@ -68,22 +72,34 @@ def noise_levels(measured, selected: Fit, given_pct: float | None = None) -> dic
         component); ``repeated_pairs_freq_pct``: from measured repeated pairs (or None);
         ``given_freq_pct``; ``scatter_freq_pct`` (or None); ``reference_freq_pct`` (None when
         no level can be had) and ``reference`` (``'given'``, ``'repeated pairs'``,
-        ``'estimated'`` or ``'none'``).
+        ``'estimated'`` or ``'none'``); ``reference_dof``: the degrees of freedom of that level
+        (None where it is known: given); ``sources``: in words, where each value came from.
     """
     noise = {"freq_pct": 100 * selected.sigma_f, "shape": selected.sigma_s if measured.has_shapes else None,
              "repeated_pairs_freq_pct": None, "given_freq_pct": given_pct}
-    rp = repeated_pair_noise(measured, selected)
+    rp, n_pairs = repeated_pair_noise(measured, selected, with_count=True)
     if rp is not None:
         noise["repeated_pairs_freq_pct"] = 100 * rp
     scatter, dof = scatter_noise(selected)
     noise["scatter_freq_pct"] = None if scatter is None else 100 * scatter
     noise["scatter_dof"] = dof
+    sources = {"freq_pct": "the selected fit's frequency residuals (in-sample)",
+               "shape": "the selected fit's shape residuals (in-sample)" if measured.has_shapes else None}
     if given_pct is not None:
-        noise["reference_freq_pct"], noise["reference"] = given_pct, "given"
+        noise["reference_freq_pct"], noise["reference"], noise["reference_dof"] = given_pct, "given", None
+        sources["reference_freq_pct"] = "given (--freq-noise): known, no degrees of freedom lost"
     elif rp is not None:
         noise["reference_freq_pct"], noise["reference"] = noise["repeated_pairs_freq_pct"], "repeated pairs"
+        noise["reference_dof"] = n_pairs
+        sources["reference_freq_pct"] = (f"the data: the splits of {n_pairs} measured pairs of a repeated model "
+                                         "pair (symmetric poses)")
     elif scatter is not None:
-        noise["reference_freq_pct"], noise["reference"] = noise["scatter_freq_pct"], "estimated"
+        noise["reference_freq_pct"], noise["reference"], noise["reference_dof"] = scatter, "estimated", dof
+        noise["reference_freq_pct"] = noise["scatter_freq_pct"]
+        sources["reference_freq_pct"] = ("estimated from the misfit: the scatter of each mode's error over the "
+                                         "poses (the data give no repeated pairs and none was given)")
     else:
-        noise["reference_freq_pct"], noise["reference"] = None, "none"
+        noise["reference_freq_pct"], noise["reference"], noise["reference_dof"] = None, "none", None
+        sources["reference_freq_pct"] = "none: no repeated pairs, too few poses per mode, none given"
+    noise["sources"] = sources
     return noise

@@ -5,7 +5,8 @@
 2. the search (:mod:`~srrr_pin.calibration.search`): forward steps, swaps, spans, backward pass;
 3. the noise model (:mod:`~srrr_pin.calibration.noise`): the level the verdict judges against;
 4. where the residual lives (:mod:`~srrr_pin.calibration.pattern`);
-5. the verdict (:mod:`~srrr_pin.calibration.verdict`).
+5. the rivals: other explanations as good (:mod:`~srrr_pin.calibration.rivals`);
+6. the verdict: explained, ambiguous or not explained (:mod:`~srrr_pin.calibration.verdict`).
 """
 
 from __future__ import annotations
@@ -29,6 +30,7 @@ from .jobs import Problem
 from .noise import noise_levels
 from .pattern import residual_pattern
 from .result import CalibrationResult
+from .rivals import find_rivals
 from .runner import Runner
 from .search import MAX_EFFECTS, search
 from .verdict import verdict
@@ -84,7 +86,8 @@ def calibrate(measured, families=None, parameters: Parameters | None = None, ele
         pattern = residual_pattern(selected, paired, parameters, elements, screening, library, base=base)
         if unpaired and selected.spec.candidates:
             recheck_unpaired(unpaired, measured, selected, parameters, elements, base)
-    explained, message = verdict(nominal, selected, noise, pattern, unpaired)
-    return CalibrationResult(nominal, selected, fits, screening, noise, explained, message,
+    rivals = find_rivals(selected, fits, noise, paired)
+    answer, message, test = verdict(nominal, selected, noise, pattern, unpaired, rivals)
+    return CalibrationResult(nominal, selected, fits, screening, noise, answer == "explained", message,
                              time.perf_counter() - t0, parameters, elements, library, paired, problem.folds,
-                             unpaired, pattern, located, base)
+                             unpaired, pattern, located, base, verdict=answer, rivals=rivals, test=test)

@@ -18,6 +18,7 @@ from ..correlation.pairing import UNPAIRED_MAC
 from ..io.model_file import save_model
 from ..io.outputs import atomic_folder
 from .evaluator import Evaluator
+from .priors import priors_table
 from .result import CalibrationResult, selected_effects_json
 from .verdict import REPAIRED_MAC
 
@@ -49,7 +50,7 @@ def candidates_table(result: CalibrationResult) -> list:
                      "cv_freq_rms_pct": f.cv.freq_rms_pct, "cv_mac_mean": f.cv.mac_mean, "cv_score": f.cv_score,
                      "bic": f.bic, "train_freq_rms_pct": f.train.freq_rms_pct,
                      "screen": result.screening[step - 1].get(new.name) if isinstance(step, int) else None,
-                     "at_bounds": f.at_bounds, "fitted": True})
+                     "at_bounds": f.at_bounds, "implausible": f.implausible, "fitted": True})
     for step, scores in enumerate(result.screening, start=1):
         for cand in result.library:
             if (step, cand.name) in fitted:
@@ -75,8 +76,12 @@ def summary_dict(result: CalibrationResult) -> dict:
             "before": nom.cv.summary(), "after": sel.cv.summary(),
             "method": "leave-poses-out", "folds": result.folds,
         },
+        "verdict": result.verdict,
         "explained": result.explained,
         "message": result.message,
+        "verdict_test": result.test,
+        "rivals": result.rivals,
+        "priors": priors_table(result.library),
         "unpaired": [{k: v for k, v in u.items() if k != "index"} for u in result.unpaired],
         "residual_pattern": result.residual_pattern,
         "localisation": result.localisation,
@@ -201,7 +206,7 @@ def _figures(result: CalibrationResult, folder: Path) -> list:
 
 def _markdown(result: CalibrationResult, summary: dict, figures) -> str:
     s = summary
-    lines = ["# Calibration report", "", f"**{s['message']}**", ""]
+    lines = ["# Calibration report", "", f"Verdict: **{s['verdict']}**", "", f"**{s['message']}**", ""]
     lines.append(f"Data: {s['n_poses']} poses, {s['n_frequencies']} measured frequencies, "
                  f"{'with' if s['shapes'] else 'without'} shapes.  Model: t = {s['elements_per_rod']} elements "
                  f"per rod.  Cross-validation: leave-poses-out, {len(s['cross_validation']['folds'])} folds.  "
@@ -238,6 +243,21 @@ def _markdown(result: CalibrationResult, summary: dict, figures) -> str:
               + (f"; given: {n['given_freq_pct']:.3g} %" if n["given_freq_pct"] is not None else "") + "."
               + ("  No noise level to judge against." if n["reference_freq_pct"] is None
                  else f"  Judged against {n['reference_freq_pct']:.3g} % ({n['reference']}).")]
+    t = s["verdict_test"]
+    if t is not None:
+        against = "known" if t["reference_dof"] is None else f"estimated with {t['reference_dof']} degrees of freedom"
+        lines += ["", f"Held-out test: chi-square per degree of freedom {t['statistic']:.3g} over {t['dof']} "
+                  f"frequencies against a noise level {against} ({t['distribution']}), p = {t['p_value']:.3g} "
+                  f"(more than noise below {t['threshold']:g})."]
+    if s["rivals"]:
+        lines += ["", "## Rival explanations", "",
+                  "Other effects that predict the poses left out of the fit as well: the data cannot tell them "
+                  "from the selected one.", "",
+                  "| rival | cross-validated RMS (%) | selected's gain (normal quantile) | differ most at |",
+                  "| --- | --- | --- | --- |"]
+        for r in s["rivals"]:
+            at = ", ".join(f"{d['pose']} mode {d['mode']} ({d['difference_sd']:.2g} sd)" for d in r["differ_most"][:3])
+            lines.append(f"| {r['name']} | {r['cv_freq_rms_pct']:.3f} | {r['paired_gain']:.2f} | {at} |")
     if s["unpaired"]:
         lines += ["", "## Unpaired measured modes", "",
                   "Their shapes resemble no mode of the nominal robot (MAC below "

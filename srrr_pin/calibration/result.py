@@ -28,7 +28,7 @@ class CalibrationResult:
         from the selected fit's residuals, ``repeated_pairs_freq_pct``, ``given_freq_pct``, and the
         ``reference_freq_pct`` judged against with its ``reference`` (where it came from).
     explained : bool
-        Whether the selected model leaves residuals at the noise level on poses left out of the fit.
+        ``verdict == 'explained'``.
     message : str
     seconds : float
     measured : MeasuredData
@@ -41,6 +41,13 @@ class CalibrationResult:
         The spans searched for whole-rod stiffness factors (:func:`~srrr_pin.calibration.localisation.localise`).
     base : Base
         The base model's effects and arm (``calibrate(base=...)``), held in every model.
+    verdict : {'explained', 'ambiguous', 'not explained'}
+        :func:`~srrr_pin.calibration.verdict.verdict`: the poses left out of the fit at the noise level, the
+        shapes within theirs, and no rival (else ambiguous).
+    rivals : list of dict
+        Other explanations that predict the data as well (:func:`~srrr_pin.calibration.rivals.find_rivals`).
+    test : dict or None
+        The verdict's statistical test (:func:`~srrr_pin.calibration.verdict.held_out_test`).
     """
 
     nominal: Fit
@@ -60,6 +67,9 @@ class CalibrationResult:
     residual_pattern: dict = field(default_factory=dict)
     localisation: list = field(default_factory=list)
     base: Base = NO_BASE
+    verdict: str = ""
+    rivals: list = field(default_factory=list)
+    test: dict | None = None
 
 
 

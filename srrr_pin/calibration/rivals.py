@@ -1,0 +1,87 @@
+"""Rival explanations: other physics that predicts the poses left out of the fit as well as the selected one.
+
+A rival is a plausible fit (:mod:`~srrr_pin.calibration.priors`) of the search's log that
+
+* is not nested with the selected one (neither holds all the other's effects: more or less of the
+  same physics is no rival);
+* predicts the left-out poses at the noise level itself (:func:`~srrr_pin.calibration.verdict.passes`);
+* is not predicted worse with significance: the selected fit's mode-by-mode gain over it
+  (:func:`~srrr_pin.calibration.search.paired_gain`) stays below
+  :data:`~srrr_pin.calibration.search.SIGNIFICANCE`.
+
+Where the data hold such a rival, the verdict is ambiguous, and each rival says where its
+predictions and the selected one's differ most: the poses and modes that a next measurement
+should look at (``srrr-pin plan --after``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .result import selected_effects_json
+from .search import SIGNIFICANCE, paired_gain
+from .verdict import passes
+
+#: Rivals reported at most (best cross-validated score first).
+MAX_RIVALS = 5
+#: Poses and modes where two explanations differ most, reported per rival.
+DIFFER_MOST = 5
+
+
+def find_rivals(selected, fits, noise: dict, measured=None) -> list:
+    """The rivals of ``selected`` among ``fits`` (the search's log of (step, Fit)).
+
+    Returns
+    -------
+    list of dict
+        Best cross-validated score first: ``name``, ``families``, ``effects`` (as in the model
+        file, with ``std``), ``cv_freq_rms_pct``, ``cv_score``, ``paired_gain`` (the selected
+        fit's gain over it, a normal quantile), ``differ_most`` (:func:`where_they_differ`).
+    """
+    chosen = set(selected.spec.candidates)
+    if not chosen or noise.get("reference_freq_pct") is None:
+        return []
+    found = []
+    for _, fit in fits:
+        own = set(fit.spec.candidates)
+        if fit.implausible or not own or own <= chosen or own >= chosen:
+            continue
+        if not passes(fit, noise):
+            continue
+        gain = paired_gain(fit, selected)
+        if gain >= SIGNIFICANCE:
+            continue
+        found.append((fit, gain))
+    found.sort(key=lambda fg: (fg[0].cv_score, fg[0].spec.name))
+    return [{"name": fit.spec.name, "families": fit.spec.families, "effects": selected_effects_json(fit),
+             "cv_freq_rms_pct": fit.cv.freq_rms_pct, "cv_score": fit.cv_score, "paired_gain": gain,
+             "differ_most": where_they_differ(selected, fit, noise["reference_freq_pct"], measured)}
+            for fit, gain in found[:MAX_RIVALS]]
+
+
+def where_they_differ(a, b, noise_pct: float, measured=None, n: int = DIFFER_MOST) -> list:
+    """The measured modes whose predicted frequencies differ most between fits ``a`` and ``b``.
+
+    From each fit's in-sample errors (model - measured, % of the measured frequency): their
+    difference is the difference of the two predictions, here in units of the noise.
+
+    Returns
+    -------
+    list of dict
+        ``pose``, ``mode`` (the measured mode's label; its position at the pose, 1-based, without
+        ``measured``), ``difference_pct``
+        (b's prediction less a's, % of the measured frequency), ``difference_sd`` (in noise
+        standard deviations), largest first.
+    """
+    rows = []
+    for pose, pa in a.train.per_pose.items():
+        pb = b.train.per_pose.get(pose)
+        if pb is None:
+            continue
+        d = np.asarray(pb["freq_error_pct"], dtype=float) - np.asarray(pa["freq_error_pct"], dtype=float)
+        labels = measured.modes[pose].labels if measured is not None else np.arange(1, d.size + 1)
+        for j, dj in enumerate(d):
+            rows.append({"pose": pose, "mode": int(labels[j]), "difference_pct": float(dj),
+                         "difference_sd": float(abs(dj) / noise_pct)})
+    rows.sort(key=lambda r: (-r["difference_sd"], r["pose"], r["mode"]))
+    return rows[:n]

@@ -1,0 +1,164 @@
+"""Calibration and validation as the commands run them, with their checks: a data folder calibrated into an
+output folder (:func:`calibrate_folder`: ``srrr-pin calibrate``, an FRF folder identified first), a model
+against measured frequencies at held-out poses (:func:`validate_model`: ``srrr-pin validate``).
+
+The method is :mod:`srrr_pin.calibration`'s; what is here is what a run of it takes around the method: the
+option checks (made before the work, messages naming the options as the command line gives them), the
+reading of the folders and the writing of the results whole or not at all.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass
+
+from ..errors import SrrrPinError
+
+#: What ``validate --out`` writes into its folder.
+VALIDATION_OUTPUTS = ("validation.json", "validation.md", "frf_heldout.png")
+
+
+@dataclass(frozen=True)
+class CalibrationRun:
+    """What :func:`calibrate_folder` did: the calibration ``result``, the ``summary`` written (summary.json's
+    object) and, from an FRF folder, the ``identified`` measured data (else None)."""
+
+    result: object
+    summary: dict
+    identified: object = None
+
+
+def calibrate_folder(data_dir, out, families=None, elements: int | None = None, max_effects: int | None = None,
+                     folds: int = 4, freq_noise: float | None = None, workers: int | None = None, base=None,
+                     band=None, leave_out_nodes=None, identification_pictures: bool = True,
+                     progress: bool = True) -> CalibrationRun:
+    """Calibrate on the data folder ``data_dir`` (:func:`srrr_pin.calibration.calibrate`), the results written
+    to the folder ``out`` whole or not at all.
+
+    ``data_dir`` is a measured-data folder (CSV modes, or UFF modes under ``modes/``) or an FRF folder (with
+    ``frf/``): then its modes are identified first (over ``band``, leaving out ``leave_out_nodes``) into
+    ``out/identification/``, and the calibration reads what was written there.
+
+    Parameters
+    ----------
+    families, elements, max_effects, folds, freq_noise, workers
+        As :func:`srrr_pin.calibration.calibrate` (``n_folds``, ``freq_noise_pct``); ``elements`` default
+        ``CALIBRATION_ELEMENTS``, ``max_effects`` ``MAX_EFFECTS``, ``workers`` up to 2.
+    base : str or Path, optional
+        The base model file (``--model``): its parameters, effects and arm are held in every model.
+    band, leave_out_nodes, identification_pictures
+        For an FRF folder only.
+
+    Raises
+    ------
+    SrrrPinError
+        ``workers``, ``elements`` or ``max_effects`` below 1, ``folds`` below 2, ``freq_noise`` not positive;
+        FRF-folder options for a CSV folder; ``out`` that cannot take the result; a base model with joint
+        dampers; fewer than two poses; the errors of the readers, the identification and the calibration.
+    """
+    from ..calibration import CALIBRATION_ELEMENTS, MAX_EFFECTS, calibrate
+    from ..calibration.report import OUTPUTS
+    from ..core.parameters import Parameters
+    from ..io.outputs import check_output_folder
+    from ..io.uff.dataset58 import is_frf_folder
+
+    workers = workers if workers is not None else min(2, os.cpu_count() or 1)
+    if workers < 1:
+        raise SrrrPinError(f"--workers must be >= 1, got {workers}")
+    elements = CALIBRATION_ELEMENTS if elements is None else elements
+    max_effects = MAX_EFFECTS if max_effects is None else max_effects
+    if elements < 1:
+        raise SrrrPinError(f"--elements must be >= 1, got {elements}")
+    if max_effects < 1:
+        raise SrrrPinError(f"--max-effects must be >= 1, got {max_effects}")
+    if folds < 2:  # one fold would score the fit on its own poses and call it cross-validated
+        raise SrrrPinError(f"--folds must be >= 2 (cross-validation leaves poses out), got {folds}")
+    if freq_noise is not None and not (math.isfinite(freq_noise) and freq_noise > 0):
+        raise SrrrPinError(f"--freq-noise must be a positive percentage, got {freq_noise}")
+    from_frf = is_frf_folder(data_dir)
+    if not from_frf and (band is not None or leave_out_nodes is not None or not identification_pictures):
+        raise SrrrPinError(f"{data_dir}: --band, --leave-out-nodes and --no-identification-pictures are for an "
+                           "FRF folder (one with frf/<pose>.uff), and this is a CSV modal-data folder")
+    check_output_folder(out, OUTPUTS + (("identification",) if from_frf else ()))
+    params, base_model = Parameters(), None
+    if base is not None:  # the base model: its parameters, effects and arm; OUT/model.json adds what is found
+        from ..io.model_file import load_model
+
+        base_model = load_model(base)
+        params = base_model.parameters
+        if base_model.dampers:
+            raise SrrrPinError(f"--model {base}: a base model with joint dampers is not supported by calibrate "
+                               "(it fits undamped frequencies and a Rayleigh law); remove 'joint_dampers'")
+
+    def run(measured):
+        if len(measured.poses) < 2:
+            raise SrrrPinError(f"{data_dir}: {len(measured.poses)} pose: cross-validation needs two poses or "
+                               "more")
+        return calibrate(measured, families=families, elements=elements, max_effects=max_effects,
+                         n_folds=folds, freq_noise_pct=freq_noise, progress=progress, workers=workers,
+                         base=base_model)
+
+    if from_frf:  # identify into OUT/identification/, then calibrate on what was written, all in one output
+        from ..calibration.report import write_outputs_into
+        from ..identification import identify_folder, write_identification
+        from ..io.measured import read_measured
+        from ..io.outputs import atomic_folder
+
+        identified, id_report = identify_folder(data_dir, band, leave_out_nodes, params)
+        with atomic_folder(out) as tmp:
+            write_identification(tmp / "identification", identified, id_report, pictures=identification_pictures)
+            result = run(read_measured(tmp / "identification", params))
+            summary = write_outputs_into(result, tmp, id_report.to_dict(), id_report.identified)
+        return CalibrationRun(result, summary, identified)
+    from ..calibration.report import write_outputs
+    from ..io.modal_data import read_modal_data
+
+    result = run(read_modal_data(data_dir, params))
+    return CalibrationRun(result, write_outputs(result, out))
+
+
+@dataclass(frozen=True)
+class ValidationRun:
+    """What :func:`validate_model` did: the poses, the frequency errors (``rows``: label -> Metrics) and,
+    with an output folder, what validation.json holds (``summary``, else None)."""
+
+    poses: list
+    rows: dict
+    summary: dict | None = None
+
+
+def validate_model(model, poses, modes, out=None, frf=None, sensors=None, reference=None,
+                   band=None) -> ValidationRun:
+    """``model`` and the nominal robot against the measured frequencies ``modes`` (a modes file) at the poses
+    of the pose file ``poses`` (:func:`srrr_pin.calibration.validation.validate`) and, with the folder ``out``,
+    their FRFs at those poses against the measured ones of the FRF folder ``frf``, or else against FRFs
+    synthesised from the measured frequencies and damping ratios at the sensors of ``sensors`` for a hammer
+    at ``reference`` (``SENSOR:DIR``), written to ``out`` (validation.json, validation.md, frf_heldout.png).
+
+    Raises
+    ------
+    SrrrPinError
+        ``frf``, ``sensors`` or ``reference`` without ``out``; ``out`` that cannot take the result; the errors
+        of the readers and of the FRF comparison.
+    """
+    from ..calibration.validation import validate
+    from ..core.frf import parse_reference
+    from ..io.measured import read_modes
+    from ..io.outputs import check_output_folder
+    from ..io.poses import read_poses
+
+    pose_list = read_poses(poses, model.parameters)
+    if out is None and (frf is not None or sensors is not None or reference is not None):
+        raise SrrrPinError("validate: --frf, --sensors and --ref draw FRFs into --out DIR; give --out")
+    if out is not None:
+        check_output_folder(out, VALIDATION_OUTPUTS)
+    measured = read_modes(modes, [p.name for p in pose_list])
+    rows = validate(model, pose_list, measured, source=modes)
+    if out is None:
+        return ValidationRun(pose_list, rows)
+    from ..calibration.frf_compare import heldout_frfs, write_heldout
+
+    comparisons = heldout_frfs(model, pose_list, measured, frf, sensors,
+                               None if reference is None else parse_reference(reference), band)
+    return ValidationRun(pose_list, rows, write_heldout(out, comparisons, rows))

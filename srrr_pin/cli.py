@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import sys
 import warnings
 from pathlib import Path
@@ -27,13 +26,9 @@ def _add_model_options(p: argparse.ArgumentParser) -> None:
 
 def model_from_args(args):
     """The model selected by ``--model``, ``--elements`` and ``--mass``."""
-    from .core.model import build_model
-    from .io.model_file import load_model
+    from .io.model_file import make_model
 
-    if args.model is not None:
-        return load_model(args.model, args.elements, args.mass)
-    return build_model(elements_per_rod=10 if args.elements is None else args.elements,
-                       mass=args.mass or "consistent")
+    return make_model(args.model, args.elements, args.mass)
 
 
 def note_undamped(model, what: str) -> None:
@@ -43,27 +38,16 @@ def note_undamped(model, what: str) -> None:
               "modes' frequencies and damping ratios and frf only", file=sys.stderr)
 
 
-def poses_from_args(args, model) -> list:
-    from .core.kinematics import named_pose
-    from .io.poses import read_poses
-
-    if args.poses is not None:
-        return read_poses(args.poses, model.parameters)
-    return [named_pose(args.pose, model.parameters)]
-
-
 def cmd_urdf(args) -> int:
-    from .arm.urdf import model_urdf_string
-    from .io.model_file import load_model
+    from .io.model_file import load_model, write_urdf
 
-    if args.out is not None and not args.out.absolute().parent.is_dir():
-        raise SrrrPinError(f"--out {args.out}: folder {args.out.absolute().parent} does not exist")
     model = load_model(args.model) if args.model else None
-    text = model_urdf_string(model)
     if args.out is None:
-        sys.stdout.write(text)
+        from .arm.urdf import model_urdf_string
+
+        sys.stdout.write(model_urdf_string(model))
         return 0
-    args.out.write_text(text)
+    write_urdf(args.out, model)
     arm = getattr(model, "arm", None)
     more = f" (the 4SRRR and the arm {arm.name}: links arm.<name>, fixed on the platform at mount " \
            f"{list(arm.spec.mount)} m)" if arm is not None else ""
@@ -71,122 +55,42 @@ def cmd_urdf(args) -> int:
     return 0
 
 
-def _is_uff(path) -> bool:
-    return path is not None and path.suffix.lower() in (".uff", ".unv")
-
-
-def _modes_uff(args, model, poses) -> list:
-    """The modes of the one pose at the sensors of ``--sensors``, written to ``--out X.uff``; the results rows."""
-    from .core.interpolation import sensor_matrix, sensor_positions
-    from .core.modal import compute_modes
-    from .core.model import set_pose
-    from .io.uff.dataset55 import write_modes_uff
-    from .io.uff.files import read_sensor_nodes
-
-    if len(poses) != 1:
-        raise SrrrPinError(f"--out {args.out}: a UFF file holds the modes of one pose, and {args.poses} has "
-                           f"{len(poses)}; give --pose or a pose file of one pose (one run per pose)")
-    sensors, nodes = read_sensor_nodes(args.sensors, required=False)
-    if not sensors:
-        raise SrrrPinError(f"--sensors {args.sensors}: no sensors in the file")
-    (pose,) = poses
-    data = model.createData()
-    set_pose(model, data, pose)
-    freq, phi = compute_modes(model, data, args.modes)
-    shapes = (sensor_matrix(model, data, sensors) @ phi).T.reshape(args.modes, len(sensors), 3)
-    write_modes_uff(args.out, [nodes[s.name] for s in sensors], sensor_positions(data.geometry, sensors, model), freq,
-                    shapes, damping=model.damping_ratios(freq), title="srrr-pin model modes at the sensors",
-                    pose=pose.name)
-    return [{"pose": pose.name, "dof": model.n_dof, "freq_hz": [float(x) for x in freq]}]
-
-
 def cmd_modes(args) -> int:
-    from .core.modal import predict
-    from .io.tables import write_frequency_csv
+    from .core.kinematics import named_pose
+    from .studies.predictions import is_uff, modes_at_poses
 
-    if _is_uff(args.out) and args.sensors is None:
-        raise SrrrPinError(f"--out {args.out}: a UFF file holds the modes at the sensors; give --sensors "
-                           "sensors.csv (where they are, and their UFF node numbers in a column node)")
-    if args.sensors is not None and not _is_uff(args.out):
-        raise SrrrPinError("--sensors is used with --out FILE.uff (modes at the sensors) only")
-    if args.out is not None:
-        if args.poses is not None and args.out.resolve() == args.poses.resolve():
-            raise SrrrPinError(f"--out {args.out} is the --poses input: it would be overwritten")
-        if args.sensors is not None and args.out.resolve() == args.sensors.resolve():
-            raise SrrrPinError(f"--out {args.out} is the --sensors input: it would be overwritten")
-        if args.out.is_dir():
-            raise SrrrPinError(f"--out {args.out}: is a folder; give a file name")
-        if not args.out.absolute().parent.is_dir():
-            raise SrrrPinError(f"--out {args.out}: folder {args.out.absolute().parent} does not exist")
     model = model_from_args(args)
-    if model.dampers and _is_uff(args.out):
-        raise SrrrPinError(f"--out {args.out}: the model has joint dampers, so its modes are complex, and UFF 55 out "
-                           "of complex modes is not written (the UFF reader and calibration take real shapes); write "
-                           "--out FILE.csv (frequencies and damping ratios), or the real modes of the model without "
-                           "joint_dampers")
-    if args.modes < 1 or args.modes > model.n_dof:
-        raise SrrrPinError(f"--modes must lie in 1..{model.n_dof}, got {args.modes}")
-    if args.tool and model.arm is None:
-        raise SrrrPinError("--tool: the model has no arm; give a model file with an 'arm' object (--model)")
-    poses = poses_from_args(args, model)
-    if _is_uff(args.out):
-        results = _modes_uff(args, model, poses)
-        print(f"wrote {args.out} (geometry and {args.modes} modes at the sensors of {args.sensors})", file=sys.stderr)
-    else:
-        results = predict(model, poses, args.modes, progress=not args.json)
-    if model.damping is not None and not model.dampers:  # with joint dampers the complex modes carry them
-        for r in results:
-            r["damping_ratio"] = [float(z) for z in model.damping_ratios(r["freq_hz"])]
-    tool_text = []
     if args.tool:
         note_undamped(model, "--tool (compliance and participation)")
-        tool_text = _tool_results(model, poses, args.modes, results)
-    if args.out is not None and not _is_uff(args.out):
-        write_frequency_csv(args.out, results)
-        print(f"wrote {args.out}", file=sys.stderr)
+    poses = args.poses if args.poses is not None else [named_pose(args.pose, model.parameters)]
+    run = modes_at_poses(model, poses, args.modes, out=args.out, sensors=args.sensors, tool=args.tool,
+                         progress=not args.json)
+    results = run.rows
+    if run.written is not None:
+        print(f"wrote {args.out}" + (f" (geometry and {args.modes} modes at the sensors of {args.sensors})"
+                                     if is_uff(args.out) else ""), file=sys.stderr)
     if args.json:
         print(json.dumps({"poses": results}))
-    else:
-        head = f"{'pose':>12s} {'dof':>5s}" + "".join(f"{'f' + str(k + 1) + ' (Hz)':>11s}" for k in range(args.modes))
-        print(head)
+        return 0
+    print(f"{'pose':>12s} {'dof':>5s}" + "".join(f"{'f' + str(k + 1) + ' (Hz)':>11s}" for k in range(args.modes)))
+    for r in results:
+        print(f"{r['pose']:>12s} {r['dof']:5d}" + "".join(f"{f:11.3f}" for f in r["freq_hz"]))
+    if model.has_damping:
+        print()
+        print(f"{'pose':>12s} {'':>5s}" + "".join(f"{'zeta' + str(k + 1) + ' (%)':>11s}" for k in range(args.modes)))
         for r in results:
-            print(f"{r['pose']:>12s} {r['dof']:5d}" + "".join(f"{f:11.3f}" for f in r["freq_hz"]))
-        if model.has_damping:
-            print()
-            zeta_head = "".join(f"{'zeta' + str(k + 1) + ' (%)':>11s}" for k in range(args.modes))
-            print(f"{'pose':>12s} {'':>5s}" + zeta_head)
-            for r in results:
-                print(f"{r['pose']:>12s} {'':>5s}" + "".join(f"{100 * z:11.4f}" for z in r["damping_ratio"]))
-            if model.dampers:
-                print("(joint dampers: complex modes of the state-space eigenproblem; f = |lambda| / 2 pi, "
-                      "zeta = -Re(lambda) / |lambda|)")
-            for r in results:
-                if r.get("overdamped_roots"):
-                    print(f"{r['pose']}: {len(r['overdamped_roots'])} real roots (overdamped, not modes), 1/s: "
-                          + ", ".join(f"{x:.4g}" for x in r["overdamped_roots"][:6]))
-        for text in tool_text:
-            print()
-            print(text)
+            print(f"{r['pose']:>12s} {'':>5s}" + "".join(f"{100 * z:11.4f}" for z in r["damping_ratio"]))
+        if model.dampers:
+            print("(joint dampers: complex modes of the state-space eigenproblem; f = |lambda| / 2 pi, "
+                  "zeta = -Re(lambda) / |lambda|)")
+        for r in results:
+            if r.get("overdamped_roots"):
+                print(f"{r['pose']}: {len(r['overdamped_roots'])} real roots (overdamped, not modes), 1/s: "
+                      + ", ".join(f"{x:.4g}" for x in r["overdamped_roots"][:6]))
+    for text in run.tool_texts:
+        print()
+        print(text)
     return 0
-
-
-def _tool_results(model, poses, n_modes, results) -> list:
-    """Tool compliance and participation per pose: added to ``results`` (JSON), and the text of each."""
-    from .arm.hybrid import format_tool, tool_compliance, tool_participation
-    from .core.model import set_pose
-
-    data = model.createData()
-    texts = []
-    for pose, r in zip(poses, results):
-        set_pose(model, data, pose)
-        part = tool_participation(model, data, n_modes)
-        r["tool"] = {"frame": model.arm.tool, "axes": "tool",
-                     "compliance": tool_compliance(model, data).tolist(),
-                     "dominant_mode": part.dominant,
-                     "translation_share": part.translation_share.tolist(),
-                     "rotation_share": part.rotation_share.tolist()}
-        texts.append(format_tool(model, data, n_modes))
-    return texts
 
 
 def cmd_paper(args) -> int:
@@ -204,56 +108,27 @@ def cmd_paper(args) -> int:
 
 
 def cmd_animate(args) -> int:
-    from . import visualization as viz
-    from .core.kinematics import named_pose
-    from .core.model import set_pose
+    from .visualization import animate
 
-    if args.out is None and not args.serve:
-        raise SrrrPinError("animate: give --out FILE.html (a static page) or --serve (a live meshcat server)")
-    if args.out is not None and not args.out.parent.is_dir():
-        raise SrrrPinError(f"--out {args.out}: directory {args.out.parent} does not exist")
-    try:
-        scale = viz.check_scale(args.scale)
-    except SrrrPinError as exc:
-        raise SrrrPinError(f"--scale: {exc}") from None
     model = model_from_args(args)
     note_undamped(model, "animate")
-    try:
-        modes = viz.check_mode_numbers(args.mode, model.n_dof)
-    except SrrrPinError as exc:
-        raise SrrrPinError(f"--mode: {exc}") from None
-    data = model.createData()
-    set_pose(model, data, named_pose(args.pose, model.parameters))
-    if args.serve:
-        viz.serve(model, data, modes, scale, zmq_url=args.zmq_url, out=args.out)
-        return 0
-    viz.write_animation(args.out, model, data, modes, scale)
-    freqs = ", ".join(f"{data.freq_hz[k - 1]:.3f}" for k in modes)
-    print(f"wrote {args.out} (pose {args.pose}, mode {' '.join(map(str, modes))}: {freqs} Hz)", file=sys.stderr)
+    data, modes = animate(model, args.pose, args.mode, args.scale, out=args.out, live=args.serve,
+                          zmq_url=args.zmq_url)
+    if not args.serve:
+        freqs = ", ".join(f"{data.freq_hz[k - 1]:.3f}" for k in modes)
+        print(f"wrote {args.out} (pose {args.pose}, mode {' '.join(map(str, modes))}: {freqs} Hz)", file=sys.stderr)
     return 0
 
 
 def cmd_mac(args) -> int:
-    from .core.kinematics import named_pose
-    from .core.model import set_pose
-    from .references.fe_mac import fe_mac, fig7, format_fe_mac
+    from .references.fe_mac import format_fe_mac
+    from .studies.paper import fe_mac_at_poses
 
-    if args.out is not None and not args.out.parent.is_dir():
-        raise SrrrPinError(f"--out {args.out}: directory {args.out.parent} does not exist")
     model = model_from_args(args)
     note_undamped(model, "mac")
-    if model.mass != "consistent":
-        raise SrrrPinError("--mass: the OpenSees reference uses the consistent mass; leave --mass out")
-    if not 1 <= args.modes <= model.n_dof:
-        raise SrrrPinError(f"--modes must lie in 1..{model.n_dof}, got {args.modes}")
-    results = []
-    for name in dict.fromkeys(args.pose):
-        data = model.createData()
-        set_pose(model, data, named_pose(name, model.parameters))
-        results.append(fe_mac(model, data, args.modes))
-        print(format_fe_mac(results[-1]))
+    for result in fe_mac_at_poses(model, args.pose, args.modes, args.out):
+        print(format_fe_mac(result))
     if args.out is not None:
-        fig7(results, args.out)
         print(f"wrote {args.out}", file=sys.stderr)
     return 0
 
@@ -272,82 +147,22 @@ fragment also selects: page.html#mode=2 shows mode 2 only, #t=0.5 stops at 0.5 s
 
 
 def cmd_calibrate(args) -> int:
-    import os
+    from .studies.calibration_runs import calibrate_folder
 
-    from .calibration import CALIBRATION_ELEMENTS, MAX_EFFECTS, calibrate
-    from .calibration.report import OUTPUTS, write_outputs
-    from .core.parameters import Parameters
-    from .io.measured import read_measured
-    from .io.outputs import check_output_folder
-    from .io.uff.dataset58 import is_frf_folder
-
-    workers = args.workers if args.workers is not None else min(2, os.cpu_count() or 1)
-    if workers < 1:
-        raise SrrrPinError(f"--workers must be >= 1, got {workers}")
-    elements = CALIBRATION_ELEMENTS if args.elements is None else args.elements
-    max_effects = MAX_EFFECTS if args.max_effects is None else args.max_effects
-    if elements < 1:
-        raise SrrrPinError(f"--elements must be >= 1, got {elements}")
-    if max_effects < 1:
-        raise SrrrPinError(f"--max-effects must be >= 1, got {max_effects}")
-    if args.folds < 2:  # one fold would score the fit on its own poses and call it cross-validated
-        raise SrrrPinError(f"--folds must be >= 2 (cross-validation leaves poses out), got {args.folds}")
-    if args.freq_noise is not None and not (math.isfinite(args.freq_noise) and args.freq_noise > 0):
-        raise SrrrPinError(f"--freq-noise must be a positive percentage, got {args.freq_noise}")
-    from_frf = is_frf_folder(args.data_dir)
-    if not from_frf and (args.band is not None or args.leave_out_nodes is not None or args.no_identification_pictures):
-        raise SrrrPinError(f"{args.data_dir}: --band, --leave-out-nodes and --no-identification-pictures are for an "
-                           "FRF folder (one with frf/<pose>.uff), and this is a CSV modal-data folder")
-    check_output_folder(args.out, OUTPUTS + (("identification",) if from_frf else ()))
-    params, base = Parameters(), None
-    if args.model is not None:  # the base model: its parameters, effects and arm; OUT/model.json adds what is found
-        from .io.model_file import load_model
-
-        base = load_model(args.model)
-        params = base.parameters
-        if base.dampers:
-            raise SrrrPinError(f"--model {args.model}: a base model with joint dampers is not supported by calibrate "
-                               "(it fits undamped frequencies and a Rayleigh law); remove 'joint_dampers'")
-
-    def run(measured):
-        if len(measured.poses) < 2:
-            raise SrrrPinError(f"{args.data_dir}: {len(measured.poses)} pose: cross-validation needs two poses or "
-                               "more")
-        return calibrate(measured, families=args.families, elements=elements, max_effects=max_effects,
-                         n_folds=args.folds, freq_noise_pct=args.freq_noise, progress=not args.quiet,
-                         workers=workers, base=base)
-
-    if from_frf:  # identify into OUT/identification/, then calibrate on what was written, all in one output
-        from .calibration.report import write_outputs_into
-        from .identification import write_identification
-        from .io.outputs import atomic_folder
-
-        identified, id_report = _identify_frf(args, params)
-        with atomic_folder(args.out) as tmp:
-            write_identification(tmp / "identification", identified, id_report,
-                                 pictures=not args.no_identification_pictures)
-            result = run(read_measured(tmp / "identification", params))
-            summary = write_outputs_into(result, tmp, id_report.to_dict(), id_report.identified)
-        n = sum(len(m.freq_hz) for m in identified.modes.values())
-        print(f"identified {n} modes at {len(identified.poses)} poses from the FRFs of {args.data_dir} "
+    run = calibrate_folder(args.data_dir, args.out, families=args.families, elements=args.elements,
+                           max_effects=args.max_effects, folds=args.folds, freq_noise=args.freq_noise,
+                           workers=args.workers, base=args.model, band=args.band,
+                           leave_out_nodes=args.leave_out_nodes,
+                           identification_pictures=not args.no_identification_pictures, progress=not args.quiet)
+    if run.identified is not None:
+        n = sum(len(m.freq_hz) for m in run.identified.modes.values())
+        print(f"identified {n} modes at {len(run.identified.poses)} poses from the FRFs of {args.data_dir} "
               f"(written to {args.out}/identification/)")
-    else:
-        from .io.modal_data import read_modal_data
-
-        result = run(read_modal_data(args.data_dir, params))
-        summary = write_outputs(result, args.out)
-    b, a = summary["cross_validation"]["before"], summary["cross_validation"]["after"]
-    print(f"{result.message}")
-    print(f"families: {summary['families'] or 'none'}; left-out poses: frequency RMS "
-          f"{b['freq_rms_pct']:.3f} % -> {a['freq_rms_pct']:.3f} %; {result.seconds:.1f} s; wrote {args.out}/")
+    b, a = run.summary["cross_validation"]["before"], run.summary["cross_validation"]["after"]
+    print(f"{run.result.message}")
+    print(f"families: {run.summary['families'] or 'none'}; left-out poses: frequency RMS "
+          f"{b['freq_rms_pct']:.3f} % -> {a['freq_rms_pct']:.3f} %; {run.result.seconds:.1f} s; wrote {args.out}/")
     return 0
-
-
-def _identify_frf(args, parameters=None) -> tuple:
-    """The FRF folder ``args.data_dir`` identified over ``--band``: ``(measured, report)``."""
-    from .identification import identify_folder
-
-    return identify_folder(args.data_dir, args.band, args.leave_out_nodes, parameters)
 
 
 def _add_identify_options(p: argparse.ArgumentParser, what: str) -> None:
@@ -360,16 +175,10 @@ def _add_identify_options(p: argparse.ArgumentParser, what: str) -> None:
 
 
 def cmd_identify(args) -> int:
-    from .identification import OUTPUTS, write_identification
-    from .io.outputs import atomic_folder, check_output_folder
-    from .io.uff.dataset58 import is_frf_folder
+    from .identification import identify_into
 
-    check_output_folder(args.out, OUTPUTS)
-    if not is_frf_folder(args.data_dir):
-        raise SrrrPinError(f"{args.data_dir}: not an FRF folder (no subfolder frf/ with frf/<pose>.uff per pose)")
-    measured, report = _identify_frf(args)
-    with atomic_folder(args.out) as tmp:
-        written = write_identification(tmp, measured, report, pictures=not args.no_pictures)
+    measured, report, written = identify_into(args.data_dir, args.out, args.band, args.leave_out_nodes,
+                                              pictures=not args.no_pictures)
     n = sum(len(m.freq_hz) for m in measured.modes.values())
     print(f"identified {n} modes at {len(measured.poses)} poses ({len(report.skipped)} skipped); wrote {args.out}/ "
           f"(modes.csv with damping_ratio, identification.json, {len(written['pictures'])} pictures)")
@@ -379,85 +188,19 @@ def cmd_identify(args) -> int:
     return 0
 
 
-def _reference(text: str) -> tuple:
-    """``SENSOR:DIR`` (DIR x, y, z or 1, 2, 3) -> ``(sensor, dof)``."""
-    sensor, sep, d = text.rpartition(":")
-    d = {"1": "x", "2": "y", "3": "z"}.get(d, d.lower())
-    if not sep or not sensor or d not in ("x", "y", "z"):
-        raise SrrrPinError(f"--ref {text!r}: give SENSOR:DIR, DIR one of x, y, z (or 1, 2, 3: world axes)")
-    return sensor, d
-
-
 def cmd_frf(args) -> int:
-    import csv
+    from .core.frf import parse_reference
+    from .studies.predictions import frf_at_pose
 
-    import numpy as np
-
-    from .core.frf import plot_bode, predict_frf
-    from .io.uff.dataset58 import write_frf_uff
-    from .io.uff.files import read_sensor_nodes
-
-    ref = _reference(args.ref)
-    suffix = args.out.suffix.lower()
-    if suffix not in (".csv", ".uff", ".unv"):
-        raise SrrrPinError(f"--out {args.out}: give FILE.csv (sensor,dof,freq_hz,real,imag) or FILE.uff")
-    if args.out.is_dir():
-        raise SrrrPinError(f"--out {args.out}: is a folder; give a file name")
-    if not args.out.absolute().parent.is_dir():
-        raise SrrrPinError(f"--out {args.out}: folder {args.out.absolute().parent} does not exist")
-    if args.out.resolve() in {args.sensors.resolve(), args.model.resolve()}:
-        raise SrrrPinError(f"--out {args.out} is an input: it would be overwritten")
-    lo, hi = args.band
-    if not (math.isfinite(lo) and math.isfinite(hi) and 0 < lo < hi):
-        raise SrrrPinError(f"--band must be two finite frequencies 0 < LO < HI in Hz, got {lo:g} {hi:g}")
-    if args.lines < 2:
-        raise SrrrPinError(f"--lines must be >= 2, got {args.lines}")
+    ref = parse_reference(args.ref)
     model = model_from_args(args)
-    if not model.has_damping:
-        raise SrrrPinError(f"--model {args.model}: the model has no damping, and an FRF needs it; add \"damping\": "
-                           "{\"rayleigh\": {\"alpha\": a, \"beta\": b}} or {\"modal\": [zeta1, ...]} (calibrate "
-                           "on data with damping ratios writes one)")
-    if args.poses is not None:
-        from .io.poses import read_poses
-
-        poses = read_poses(args.poses, model.parameters)
-        if args.pose is not None:
-            poses = [p for p in poses if p.name == args.pose]
-            if not poses:
-                raise SrrrPinError(f"--pose {args.pose}: no such pose in {args.poses}")
-        if len(poses) != 1:
-            raise SrrrPinError(f"--poses {args.poses}: {len(poses)} poses; pick one with --pose NAME")
-        pose = poses[0]
-    else:
-        from .core.kinematics import NAMED_POSES, named_pose
-
-        name = args.pose or "paper1"
-        if name not in NAMED_POSES:
-            raise SrrrPinError(f"--pose {name}: not a named pose ({', '.join(NAMED_POSES)}); give --poses FILE.csv "
-                               "to pick a pose of a pose file")
-        pose = named_pose(name, model.parameters)
-    sensors, nodes = read_sensor_nodes(args.sensors, required=False)
-    if not sensors:
-        raise SrrrPinError(f"--sensors {args.sensors}: no sensors in the file")
-    pred = predict_frf(model, pose, sensors, ref, np.linspace(lo, hi, args.lines))
-    picture = args.out.with_suffix(".png")
-    if suffix == ".csv":
-        from .io.outputs import atomic_file
-
-        with atomic_file(args.out) as tmp, open(tmp, "w", newline="") as fh:
-            w = csv.writer(fh)
-            w.writerow(["sensor", "dof", "freq_hz", "real", "imag"])
-            for (sensor, dof), h in zip(pred.channels, pred.frf):
-                for f, v in zip(pred.freq_hz, h):
-                    w.writerow([sensor, dof, repr(float(f)), repr(float(v.real)), repr(float(v.imag))])
-    else:
-        write_frf_uff(args.out, nodes, pred.freq_hz, pred.frf, pred.channels, ref,
-                      title="srrr-pin predicted accelerance", pose=pose.name)
-    plot_bode(pred, picture)
+    run = frf_at_pose(model, ref, args.sensors, args.out, pose=args.pose, poses=args.poses, band=args.band,
+                      lines=args.lines, inputs=(args.model,))
+    pred, (lo, hi) = run.pred, run.band
     inside = [f for f in pred.mode_freq_hz if lo <= f <= hi]
     print(f"wrote {args.out} ({len(pred.channels)} channels x {args.lines} lines, {lo:g}-{hi:g} Hz, hammer at "
           f"{ref[0]} {ref[1]}, " + ("direct solve with the joint dampers" if model.dampers else
-          f"{len(pred.mode_freq_hz)} modes superposed") + f") and {picture}", file=sys.stderr)
+          f"{len(pred.mode_freq_hz)} modes superposed") + f") and {run.picture}", file=sys.stderr)
     print("modes in the band (Hz / damping ratio %): " + ", ".join(
         f"{f:.3f}/{100 * z:.3f}" for f, z in zip(pred.mode_freq_hz, pred.mode_damping) if lo <= f <= hi)
         if inside else "no mode in the band")
@@ -466,33 +209,17 @@ def cmd_frf(args) -> int:
 
 def cmd_validate(args) -> int:
     """Compare a model's predictions with measured frequencies at other poses."""
-    from .calibration.validation import validate
-    from .core.model import build_model
-    from .io.measured import read_modes
-    from .io.model_file import load_model
-    from .io.poses import read_poses
+    from .io.model_file import make_model
+    from .studies.calibration_runs import validate_model
 
-    model = load_model(args.model) if args.model else build_model()
+    model = make_model(args.model)
     note_undamped(model, "validate (frequency errors)")
-    poses = read_poses(args.poses, model.parameters)
-    if args.out is None and (args.frf is not None or args.sensors is not None or args.ref is not None):
-        raise SrrrPinError("validate: --frf, --sensors and --ref draw FRFs into --out DIR; give --out")
-    if args.out is not None:
-        from .io.outputs import check_output_folder
-
-        check_output_folder(args.out, ("validation.json", "validation.md", "frf_heldout.png"))
-    modes = read_modes(args.modes, [p.name for p in poses])
-    rows = validate(model, poses, modes, source=args.modes)
-    for label, m in rows.items():
-        print(f"{label:8s} frequency error on {len(poses)} poses ({m.n_f} modes): RMS {m.freq_rms_pct:.3f} %, "
+    run = validate_model(model, args.poses, args.modes, args.out, args.frf, args.sensors, args.ref, args.band)
+    for label, m in run.rows.items():
+        print(f"{label:8s} frequency error on {len(run.poses)} poses ({m.n_f} modes): RMS {m.freq_rms_pct:.3f} %, "
               f"max {m.freq_max_pct:.3f} %")
-    if args.out is not None:  # FRFs at the held-out poses: measured (--frf) or from the truth's f and zeta
-        from .calibration.frf_compare import heldout_frfs, write_heldout
-
-        comparisons = heldout_frfs(model, poses, modes, args.frf, args.sensors,
-                                   None if args.ref is None else _reference(args.ref), args.band)
-        summary = write_heldout(args.out, comparisons, rows)
-        for r in summary["frf"]:
+    if run.summary is not None:
+        for r in run.summary["frf"]:
             print(f"{r['pose']}: FRF peaks {', '.join(f'{f:.2f}' for f in r['target_peaks_hz'])} Hz; dB RMS "
                   f"nominal {r['nominal']['db_rms']:.2f}, calibrated {r['calibrated']['db_rms']:.2f}; peak error RMS "
                   f"nominal {r['nominal']['peak_rms_pct']:.3f} %, calibrated {r['calibrated']['peak_rms_pct']:.3f} %")
@@ -501,25 +228,12 @@ def cmd_validate(args) -> int:
 
 
 def cmd_map(args) -> int:
-    from .io.outputs import check_output_folder
-    from .studies.workspace import DEFAULT_Z, OUTPUTS, compute_map, parse_range, write_map
+    from .studies.workspace import workspace_map
 
-    check_output_folder(args.out, OUTPUTS)
     model = model_from_args(args)
     note_undamped(model, "map")
-    xs = parse_range(args.xy_range, "--xy-range")
-    if args.z is not None and not math.isfinite(args.z):
-        raise SrrrPinError(f"--z must be finite, got {args.z!r}")
-    if not 1 <= args.modes <= model.n_dof:
-        raise SrrrPinError(f"--modes must lie in 1..{model.n_dof}, got {args.modes}")
-    if args.rod_modes is not None and args.rod_modes < 0:
-        raise SrrrPinError(f"--rod-modes must be an integer >= 0, got {args.rod_modes!r}")
-    if args.quantity == "tool_compliance_z" and model.arm is None:
-        raise SrrrPinError("--quantity tool_compliance_z: the model has no arm; give a model file with an 'arm' "
-                           "object (--model)")
-    wmap = compute_map(model, args.pose, xs, xs, DEFAULT_Z[args.pose] if args.z is None else args.z, args.modes,
-                       exact=args.exact, rod_modes=args.rod_modes, progress=True, quantity=args.quantity)
-    paths = write_map(args.out, wmap)
+    wmap, paths = workspace_map(model, args.out, args.pose, args.xy_range, args.z, args.modes, exact=args.exact,
+                                rod_modes=args.rod_modes, quantity=args.quantity, progress=True)
     n = wmap.freq_hz.shape[0] * wmap.freq_hz.shape[1]
     print(f"wrote {paths[0]} and {len(paths) - 1} picture{'s' if len(paths) > 2 else ''} ({n} poses, "
           f"{wmap.method} path, {1e3 * wmap.seconds / n:.2f} ms/pose)", file=sys.stderr)
@@ -550,16 +264,10 @@ def cmd_reductions(args) -> int:
 
 
 def cmd_sweep(args) -> int:
-    from .io.outputs import check_output_folder
-    from .studies.sweep import OUTPUTS, load_spec, run_sweep, write_results
+    from .studies.sweep import sweep_to_folder
 
-    if args.workers < 1:
-        raise SrrrPinError(f"--workers must be >= 1, got {args.workers}")
-    check_output_folder(args.out, OUTPUTS)
-    spec = load_spec(args.spec)
-    scheduler = "serial" if args.serial else args.scheduler
-    result = run_sweep(spec, scheduler, workers=args.workers, progress=True, source=str(args.spec))
-    paths = write_results(args.out, result)
+    result, paths = sweep_to_folder(args.spec, args.out, "serial" if args.serial else args.scheduler,
+                                    workers=args.workers, progress=True)
     print(f"wrote {paths[0]} and {paths[1]} ({len(result.designs)} designs on {result.scheduler}, "
           f"{result.seconds:.2f} s)", file=sys.stderr)
     print(f"{'design':40s} {'status':>7s} {'poses':>6s}  f1 min .. max (Hz)")

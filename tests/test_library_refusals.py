@@ -302,3 +302,19 @@ def test_the_library_refuses_what_the_command_line_refuses(files, capsys, argv, 
         call(files)
     assert str(info.value) == cli_message
     assert _listing(files.tmp) == before  # nothing written
+
+
+@pytest.mark.parametrize("options, message", [
+    ({"workers": 0}, "--workers must be >= 1, got 0"),
+    ({"elements": 0}, "--elements must be >= 1, got 0"),
+    ({"max_effects": 0}, "--max-effects must be >= 1, got 0"),
+    ({"n_folds": 1}, r"--folds must be >= 2 \(cross-validation leaves poses out\), got 1"),
+    ({"freq_noise_pct": -0.3}, "--freq-noise must be a positive percentage, got -0.3"),
+])
+def test_calibrate_itself_refuses_what_the_command_refuses(options, message):
+    """A notebook user calling srrr_pin.calibration.calibrate gets the command's refusals, before any work."""
+    from srrr_pin.calibration import calibrate
+    from srrr_pin.io.measured import read_measured
+
+    with pytest.raises(SrrrPinError, match=message):
+        calibrate(read_measured(DATA / "example_lab" / "train"), progress=False, **options)

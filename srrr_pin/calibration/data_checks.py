@@ -8,6 +8,8 @@ aside (:func:`find_unpaired`) and, after the search, compared with the calibrate
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from threadpoolctl import threadpool_limits
 
@@ -23,6 +25,31 @@ from .evaluator import Evaluator
 #: of the robot the model describes (:func:`check_same_robot`): a unit slip (kHz as Hz), another robot.  The
 #: candidates' strongest effects (a 50 kg payload, the softest joint springs) move a mode by a factor of 3 at most.
 SAME_ROBOT_FACTOR = 10.0
+
+
+def check_options(workers: int = 1, elements: int = 1, max_effects: int = 1, n_folds: int = 2,
+                  freq_noise_pct: float | None = None, base=None, where: str = "") -> None:
+    """The calibration's options, before any work (the messages name them as the command line does).
+
+    Raises
+    ------
+    SrrrPinError
+        ``workers``, ``elements`` or ``max_effects`` below 1, ``n_folds`` below 2, ``freq_noise_pct``
+        not a positive number, a base model with joint dampers (``where``: its file).
+    """
+    if workers < 1:
+        raise SrrrPinError(f"--workers must be >= 1, got {workers}")
+    if elements < 1:
+        raise SrrrPinError(f"--elements must be >= 1, got {elements}")
+    if max_effects < 1:
+        raise SrrrPinError(f"--max-effects must be >= 1, got {max_effects}")
+    if n_folds < 2:  # one fold would score the fit on its own poses and call it cross-validated
+        raise SrrrPinError(f"--folds must be >= 2 (cross-validation leaves poses out), got {n_folds}")
+    if freq_noise_pct is not None and not (math.isfinite(freq_noise_pct) and freq_noise_pct > 0):
+        raise SrrrPinError(f"--freq-noise must be a positive percentage, got {freq_noise_pct}")
+    if base is not None and getattr(base, "dampers", None):
+        raise SrrrPinError(f"--model {where or 'BASE'}: a base model with joint dampers is not supported by "
+                           "calibrate (it fits undamped frequencies and a Rayleigh law); remove 'joint_dampers'")
 
 
 def check_arguments(measured, n_folds: int, parameters, base, families) -> tuple:

@@ -19,6 +19,7 @@ from ..core.parameters import Parameters
 from .cross_validation import cv_folds
 from .data_checks import (
     check_arguments,
+    check_options,
     check_same_robot,
     find_unpaired,
     library_for,
@@ -72,6 +73,7 @@ def calibrate(measured, families=None, parameters: Parameters | None = None, ele
         base plus what was found.  ``arm_joint_compliance`` has candidates only with an arm.
     """
     t0 = time.perf_counter()
+    check_options(workers, elements, max_effects, n_folds, freq_noise_pct, base)
     parameters, base = check_arguments(measured, n_folds, parameters, base, families)
     library = library_for(measured, families, base)
     nominal_modes = nominal_states(measured, parameters, elements, base)

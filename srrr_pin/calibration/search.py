@@ -15,6 +15,7 @@ the fewest effects is taken (:func:`simplest_as_good`).
 from __future__ import annotations
 
 import math
+from itertools import combinations
 
 import numpy as np
 from scipy.stats import norm, wilcoxon
@@ -41,6 +42,8 @@ PAIR_SOURCES = 4
 #: From the second step on, the SWAP_SOURCES best new candidates are also tried in place of
 #: each selected effect.
 SWAP_SOURCES = 2
+#: Pairs of families fitted at a step, the best predicted to first order (:func:`family_pair_jobs`).
+FAMILY_PAIRS = 6
 #: Largest number of effect records combined (a family block counts each of its records).
 MAX_EFFECTS = 6
 
@@ -120,6 +123,69 @@ def pair_jobs(step_fits, current: Fit, max_effects: int) -> list:
     return jobs
 
 
+def family_representatives(step_fits, current: Fit) -> dict:
+    """Per family, the step's fit of its global candidates added to ``current``: its block where it has
+    one (springs at A, B and C), else its best global candidate (a payload, the feet of all limbs)."""
+    n_cur = len(current.spec.candidates)
+    out = {}
+    for f in step_fits:
+        new = f.spec.candidates[n_cur:]
+        families = {c.family for c in new}
+        if f.spec.candidates[:n_cur] != current.spec.candidates or len(families) != 1 or any(
+                c.scope != "global" for c in new):
+            continue
+        family = next(iter(families))
+        best = out.get(family)
+        if best is None or (len(new), -f.cv_score) > (len(best.spec.candidates) - n_cur, -best.cv_score):
+            out[family] = f
+    return out
+
+
+def frequency_errors(fit: Fit) -> np.ndarray:
+    """The fit's in-sample relative frequency errors, every measured mode of every pose in order."""
+    return np.concatenate([np.asarray(p["freq_error_pct"], dtype=float) / 100 for p in fit.train.per_pose.values()])
+
+
+def predicted_pair_sse(current: Fit, fa: Fit, fb: Fit) -> float:
+    """The frequency residual that two effects together leave, predicted to first order from their fits alone.
+
+    Each effect's fit moved the residual r0 of ``current`` by d = r0 - r; together they move it by
+    about a d_a + b d_b, a and b chosen to leave the least: ``min ||r0 - a d_a - b d_b||^2``.  Two
+    effects that each explain a different part (feet and a payload) are predicted to explain both,
+    though neither alone explains much.
+    """
+    r0 = frequency_errors(current)
+    D = np.column_stack([r0 - frequency_errors(fa), r0 - frequency_errors(fb)])
+    coef = np.linalg.lstsq(D, r0, rcond=None)[0]
+    rest = r0 - D @ coef
+    return float(rest @ rest)
+
+
+def family_pair_jobs(step_fits, current: Fit, max_effects: int) -> list:
+    """The pairs of families predicted to explain most together, each from two starts, whatever each explains alone.
+
+    An effect that explains little alone (a payload beside springy feet) never reaches the pairs of
+    the best single fits, and once another family has taken the residual its screen falls below any
+    threshold.  So every pair of the families' representatives (:func:`family_representatives`) is
+    screened to first order from the two fits (:func:`predicted_pair_sse`), and the
+    :data:`FAMILY_PAIRS` best predicted are fitted, from the two fits' values combined and from
+    their start values.
+    """
+    reps = family_representatives(step_fits, current)
+    n_cur = len(current.spec.candidates)
+    pairs = []
+    for fa, fb in combinations([reps[k] for k in sorted(reps)], 2):
+        spec, new_b = fa.spec, fb.spec.candidates[n_cur:]
+        if len(spec.candidates) + len(new_b) > max_effects or any(conflicts(spec, c) for c in new_b):
+            continue
+        pairs.append((predicted_pair_sse(current, fa, fb), spec.plus(*new_b).name, fa, fb, spec.plus(*new_b)))
+    jobs = []
+    for _, _, fa, fb, spec in sorted(pairs, key=lambda p: (p[0], p[1]))[:FAMILY_PAIRS]:
+        jobs.append(FitJob(spec, np.concatenate([fa.x, fb.x[len(current.x):]])))
+        jobs.append(FitJob(spec, np.concatenate([current.x, Spec(spec.candidates[n_cur:]).x0()])))
+    return jobs
+
+
 def swap_jobs(chosen, scores, starts, current: Fit) -> list:
     """The best new candidates in place of each effect already selected (undoes an early mistake)."""
     jobs = []
@@ -180,8 +246,64 @@ def search(problem: Problem, library, max_effects: int, runner, progress: bool =
         current, _, found = localise(problem, current, runner,
                                      lambda jobs, s=step: fitter(jobs, s, f"step {s}: spans"), ACCEPT_CV)
         located.extend(found)
+    current = refine(current, library, fitter, max_effects)
     current = backward(current, fitter)
     return nominal, current, fitter.log, screening, located
+
+
+def local_variants(library, candidate) -> list:
+    """The local candidates a global one stands for: the same joint or rod on each limb, each foot, each arm joint."""
+    if candidate.scope != "global":
+        return []
+    site = {key: getattr(candidate.template, key, None) for key in ("joint", "rod")}
+    if candidate.family == "arm_joint_compliance":
+        site = {}  # the six joints' own k
+    return [c for c in library if c.family == candidate.family and c.scope == "local"
+            and all(getattr(c.template, key, None) == v for key, v in site.items() if v is not None)]
+
+
+def local_start(global_candidate, values, local) -> list:
+    """Start values of a local variant from its global candidate's fitted ``values``.
+
+    A parameter of the same key takes the global value; a local stiffness under a global factor
+    (the arm's joints) takes the factor times its stated value (its neutral one).
+    """
+    by_key = {(p.key, p.index): v for p, v in zip(global_candidate.params, values)}
+    out = []
+    for p in local.params:
+        if (p.key, p.index) in by_key:
+            out.append(by_key[(p.key, p.index)])
+        elif "factor" in {q.key for q in global_candidate.params}:
+            out.append(by_key[("factor", None)] * p.neutral)
+        else:
+            out.append(p.start)
+    return out
+
+
+def refine(current: Fit, library, fitter: Fitter, max_effects: int) -> Fit:
+    """Each selected global candidate replaced by its local variants, kept where that is significantly better.
+
+    One value for all limbs (or all six arm joints) is what a forward step finds first; the truth may
+    differ from limb to limb or joint to joint (worn drives, each by its own amount).  Each variant
+    starts from the global value.
+    """
+    k = 0
+    while k < len(current.spec.candidates):
+        cand = current.spec.candidates[k]
+        variants = local_variants(library, cand)
+        others = current.spec.without(k)
+        if not variants or len(others.candidates) + len(variants) > max_effects or any(
+                conflicts(others, v) for v in variants):
+            k += 1
+            continue
+        values = current.x[sum(len(c.params) for c in current.spec.candidates[:k]):][:len(cand.params)]
+        start = np.concatenate([current.values_without(k)] + [local_start(cand, values, v) for v in variants])
+        refined = fitter([FitJob(others.plus(*variants), start)], "refine", f"refine {cand.name}")[0]
+        if not refined.implausible and significantly_better(refined, current):
+            current = refined  # its locals go last: the next candidate is at the same position k
+        else:
+            k += 1
+    return current
 
 
 def forward_step(library, current: Fit, step: int, max_effects: int, fitter: Fitter):
@@ -199,7 +321,7 @@ def forward_step(library, current: Fit, step: int, max_effects: int, fitter: Fit
     jobs = [FitJob(current.spec.plus(c), np.concatenate([current.x, starts[c.name]])) for c in chosen]
     jobs += [FitJob(current.spec.plus(*b), np.concatenate([current.x, Spec(b).x0()])) for b in blocks]
     step_fits = fitter(jobs, step, f"step {step}: candidates")
-    more = pair_jobs(step_fits, current, max_effects)
+    more = pair_jobs(step_fits, current, max_effects) + family_pair_jobs(step_fits, current, max_effects)
     if step > 1:
         more += swap_jobs(chosen, scores, starts, current)
     step_fits += fitter(more, step, f"step {step}: pairs and swaps")

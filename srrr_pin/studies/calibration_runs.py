@@ -9,7 +9,6 @@ reading of the folders and the writing of the results whole or not at all.
 
 from __future__ import annotations
 
-import math
 import os
 from dataclasses import dataclass
 
@@ -58,24 +57,16 @@ def calibrate_folder(data_dir, out, families=None, elements: int | None = None, 
         dampers; fewer than two poses; the errors of the readers, the identification and the calibration.
     """
     from ..calibration import CALIBRATION_ELEMENTS, MAX_EFFECTS, calibrate
+    from ..calibration.data_checks import check_options
     from ..calibration.report import OUTPUTS
     from ..core.parameters import Parameters
     from ..io.outputs import check_output_folder
     from ..io.uff.dataset58 import is_frf_folder
 
     workers = workers if workers is not None else min(2, os.cpu_count() or 1)
-    if workers < 1:
-        raise SrrrPinError(f"--workers must be >= 1, got {workers}")
     elements = CALIBRATION_ELEMENTS if elements is None else elements
     max_effects = MAX_EFFECTS if max_effects is None else max_effects
-    if elements < 1:
-        raise SrrrPinError(f"--elements must be >= 1, got {elements}")
-    if max_effects < 1:
-        raise SrrrPinError(f"--max-effects must be >= 1, got {max_effects}")
-    if folds < 2:  # one fold would score the fit on its own poses and call it cross-validated
-        raise SrrrPinError(f"--folds must be >= 2 (cross-validation leaves poses out), got {folds}")
-    if freq_noise is not None and not (math.isfinite(freq_noise) and freq_noise > 0):
-        raise SrrrPinError(f"--freq-noise must be a positive percentage, got {freq_noise}")
+    check_options(workers, elements, max_effects, folds, freq_noise)  # calibrate's own, before any work
     from_frf = is_frf_folder(data_dir)
     if not from_frf and (band is not None or leave_out_nodes is not None or not identification_pictures):
         raise SrrrPinError(f"{data_dir}: --band, --leave-out-nodes and --no-identification-pictures are for an "
@@ -87,9 +78,7 @@ def calibrate_folder(data_dir, out, families=None, elements: int | None = None, 
 
         base_model = load_model(base)
         params = base_model.parameters
-        if base_model.dampers:
-            raise SrrrPinError(f"--model {base}: a base model with joint dampers is not supported by calibrate "
-                               "(it fits undamped frequencies and a Rayleigh law); remove 'joint_dampers'")
+        check_options(base=base_model, where=str(base))
 
     def run(measured):
         if len(measured.poses) < 2:

@@ -9,7 +9,6 @@ then selected nothing).  The truths are made by OpenSees and not told to the cal
 import copy
 
 import numpy as np
-import pytest
 from test_calibration import TRAIN, _heldout_error
 
 from srrr_pin import FootCompliance, JointMass, build_model
@@ -56,21 +55,25 @@ def test_rotating_close_modes_keeps_the_span_and_the_frequencies():
             np.testing.assert_allclose(B @ np.linalg.lstsq(B, A, rcond=None)[0], A, atol=1e-12)  # one span
 
 
-@pytest.mark.parametrize("degrees", [35.0, 70.0])
-def test_feet_and_joint_masses_come_out_the_same_in_any_basis(degrees):
+def test_feet_and_joint_masses_come_out_the_same_in_any_basis():
     """Once (issue 27): at 35 degrees feet plus a drive spring at A, 21.6 % held out; at 70 degrees the
-    right records but three times the held-out error."""
+    right records but three times the held-out error.  The data as made, then every group of measured
+    modes within 1 % turned by 35 and by 70 degrees: the same records, values and verdict."""
     effects = (FootCompliance(1.5e7, 4.0e6), JointMass("B", 0.6, 1.0e-3), JointMass("C", 0.4, 5.0e-4))
     truth = build_model(effects=effects, elements_per_rod=4)
     data = synthesize(truth, TRAIN, seed=5, source="opensees")
-    turned, n = rotated_close_modes(data, degrees)
-    assert n >= 2
-    results = [calibrate(d, progress=False, workers=1) for d in (data, turned)]
-    names = [[c.name for c in r.selected.spec.candidates] for r in results]
-    assert names[0] == names[1], [r.message for r in results]
-    assert sorted(results[0].selected.spec.families) == ["foot_compliance", "joint_mass"], results[0].message
-    errors = [_heldout_error(result_model(r), truth) for r in results]
-    assert abs(errors[0] - errors[1]) < 0.05, errors
-    assert max(errors) < 0.15, errors
-    np.testing.assert_allclose(results[1].selected.x, results[0].selected.x, rtol=1e-3)
-    assert results[0].explained == results[1].explained
+    given = calibrate(data, progress=False, workers=1)
+    assert [c.name for c in given.selected.spec.candidates] == [
+        "foot_compliance (all limbs)", "joint_mass B (all limbs)", "joint_mass C (all limbs)"], given.message
+    assert given.verdict == "explained", given.message
+    error = _heldout_error(result_model(given), truth)
+    assert error < 0.15  # seen: 0.120 %
+    for degrees in (35.0, 70.0):
+        turned, n = rotated_close_modes(data, degrees)
+        assert n >= 2
+        result = calibrate(turned, progress=False, workers=1)
+        assert [c.name for c in result.selected.spec.candidates] == [
+            c.name for c in given.selected.spec.candidates], (degrees, result.message)
+        assert abs(_heldout_error(result_model(result), truth) - error) < 0.05, degrees
+        np.testing.assert_allclose(result.selected.x, given.selected.x, rtol=1e-3)
+        assert result.verdict == given.verdict

@@ -101,13 +101,21 @@ def arm_candidates(family, arm) -> list:
     return out
 
 
-def candidate_library(families=None, sensors=(), arm=None) -> list:
+def with_priors(strengths, family: str, priors) -> tuple:
+    """``strengths`` with the ``prior_sd`` of ``priors`` (``(family, key) -> sd or None``) where it names them."""
+    if not priors:
+        return tuple(strengths)
+    return tuple(replace(p, prior_sd=priors[(family, p.key)]) if (family, p.key) in priors else p for p in strengths)
+
+
+def candidate_library(families=None, sensors=(), arm=None, priors=None) -> list:
     """All candidates of the spec's families (or of ``families``), global and local.
 
     ``point_mass`` is searched as the sensors' own mass (one m at every sensor of ``sensors``,
     written as ``point_mass`` records); without sensors it has no candidate.
     ``arm_joint_compliance`` needs the hybrid robot's ``arm`` (:class:`~srrr_pin.arm.ArmModel`);
-    without one it has no candidate.
+    without one it has no candidate.  ``priors`` (a model file's ``priors`` section,
+    :func:`~srrr_pin.core.effects.priors_from_dict`) overrides the family table's priors.
     """
     families = list(FAMILIES) if families is None else list(families)
     unknown = [f for f in families if f not in FAMILIES]
@@ -117,6 +125,8 @@ def candidate_library(families=None, sensors=(), arm=None) -> list:
     out = []
     for name in families:
         family = FAMILY[name]
+        if priors:
+            family = replace(family, strengths=with_priors(family.strengths, name, priors))
         if family.site == "arm":
             if arm is not None:
                 out.extend(arm_candidates(family, arm))

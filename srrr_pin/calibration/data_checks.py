@@ -76,9 +76,10 @@ def check_arguments(measured, n_folds: int, parameters, base, families) -> tuple
     return parameters or Parameters(), base
 
 
-def library_for(measured, families, base: Base) -> list:
-    """The candidates of ``families`` (default: all) at the data's sensors, less those where the base has an effect."""
-    return [c for c in candidate_library(families, measured.sensors, base.arm) if not _clashes(base, c)]
+def library_for(measured, families, base: Base, priors=None) -> list:
+    """The candidates of ``families`` (default: all) at the data's sensors, less those where the base has an effect;
+    ``priors`` override the family table's (a model file's ``priors`` section)."""
+    return [c for c in candidate_library(families, measured.sensors, base.arm, priors) if not _clashes(base, c)]
 
 
 def _clashes(base: Base, candidate) -> bool:

@@ -43,7 +43,7 @@ CALIBRATION_ELEMENTS = 2
 
 def calibrate(measured, families=None, parameters: Parameters | None = None, elements: int = CALIBRATION_ELEMENTS,
               max_effects: int = MAX_EFFECTS, n_folds: int = 4, freq_noise_pct: float | None = None,
-              progress: bool = True, workers: int = 1, base=None) -> CalibrationResult:
+              progress: bool = True, workers: int = 1, base=None, priors=None) -> CalibrationResult:
     """Find the effect (or smallest combination) that explains the measured residual.
 
     Parameters
@@ -71,11 +71,14 @@ def calibrate(measured, families=None, parameters: Parameters | None = None, ele
         nominal robot's (``parameters`` must then be left out or equal), its effects are
         held in every model, its arm (the hybrid robot) too; the calibrated model is the
         base plus what was found.  ``arm_joint_compliance`` has candidates only with an arm.
+    priors : dict, optional
+        ``(family, key) -> sd or None``: the family table's priors overridden (a model file's ``priors``
+        section, :func:`~srrr_pin.io.model_file.load_priors`).
     """
     t0 = time.perf_counter()
     check_options(workers, elements, max_effects, n_folds, freq_noise_pct, base)
     parameters, base = check_arguments(measured, n_folds, parameters, base, families)
-    library = library_for(measured, families, base)
+    library = library_for(measured, families, base, priors)
     nominal_modes = nominal_states(measured, parameters, elements, base)
     check_same_robot(measured, nominal_modes)
     unpaired = find_unpaired(measured, parameters, elements, nominal=nominal_modes, base=base)

@@ -417,6 +417,47 @@ FAMILY = {f.name: f for f in FAMILY_TABLE}
 FAMILIES = {f.name: f.record for f in FAMILY_TABLE}
 
 
+def priors_from_dict(obj, where: str = "priors") -> dict:
+    """The ``priors`` section of a model file: a family parameter's prior, overridden.
+
+    ``{"material": {"E_factor": {"sd": 0.3}, "density_factor": {"sd": null}}}``: ``sd`` the standard
+    deviation of the normal prior on the internal value (the log of a log-parameter) about its neutral
+    value, or null for none (every value within the bounds as plausible).
+
+    Returns
+    -------
+    dict
+        ``(family, key) -> sd or None``.
+
+    Raises
+    ------
+    ModelFileError
+        Naming the key: an unknown family or parameter, an ``sd`` that is not a positive number or null.
+    """
+    if not isinstance(obj, dict):
+        raise ModelFileError(f"{where}: must be an object: family -> parameter -> {{\"sd\": number or null}}")
+    out = {}
+    for family, params in obj.items():
+        if family not in FAMILY:
+            raise ModelFileError(f"{where}: unknown family {family!r}; known: {sorted(FAMILY)}")
+        keys = list(dict.fromkeys(p.key for p in FAMILY[family].strengths))
+        if not isinstance(params, dict):
+            raise ModelFileError(f"{where}.{family}: must be an object: parameter -> {{\"sd\": number or null}}")
+        for key, prior in params.items():
+            at = f"{where}.{family}.{key}"
+            if key not in keys:
+                raise ModelFileError(f"{at}: unknown parameter of {family}; known: {keys}")
+            if not isinstance(prior, dict) or set(prior) != {"sd"}:
+                raise ModelFileError(f"{at}: must be {{\"sd\": number or null}}, got {prior!r}")
+            sd = prior["sd"]
+            if sd is not None:
+                sd = _number(sd, f"{at}.sd")
+                if sd <= 0:
+                    raise ModelFileError(f"{at}.sd: must be positive (or null: no prior), got {sd!r}")
+            out[(family, key)] = sd
+    return out
+
+
 def family_table_markdown() -> str:
     """The family table as the docs show it (``docs/effects.md``)."""
     lines = ["| family | meaning | site | parameter: start, bounds, prior (calibration) |", "| --- | --- | --- | --- |"]

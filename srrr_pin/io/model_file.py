@@ -5,13 +5,13 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from ..core.effects import effect_from_dict
+from ..core.effects import effect_from_dict, priors_from_dict
 from ..core.model import Model, build_model
 from ..core.parameters import parameters_from_dict
 from ..errors import MemoryLimitError, ModelFileError
 from .tables import read_json
 
-MODEL_FILE_KEYS = ("parameters", "elements_per_rod", "mass", "effects", "arm", "damping")
+MODEL_FILE_KEYS = ("parameters", "elements_per_rod", "mass", "effects", "arm", "damping", "priors")
 
 
 def model_from_dict(obj: dict, source: str = "model", elements_per_rod: int | None = None,
@@ -26,6 +26,7 @@ def model_from_dict(obj: dict, source: str = "model", elements_per_rod: int | No
     if unknown:
         raise ModelFileError(f"{source}: unknown key(s) {unknown}; allowed: {list(MODEL_FILE_KEYS)}")
     params = parameters_from_dict(obj.get("parameters", {}), f"{source}: parameters")
+    priors_from_dict(obj.get("priors", {}), f"{source}: priors")  # checked here; calibration reads it (load_priors)
     effects_obj = obj.get("effects", [])
     if not isinstance(effects_obj, list):
         raise ModelFileError(f"{source}: effects must be a list")
@@ -51,6 +52,13 @@ def model_from_dict(obj: dict, source: str = "model", elements_per_rod: int | No
         raise ModelFileError(f"{source}: {exc}") from None
     except MemoryLimitError as exc:
         raise MemoryLimitError(f"{source}: {exc}", exc.need, exc.available) from None
+
+
+def load_priors(path) -> dict:
+    """The ``priors`` section of a model file (:func:`~srrr_pin.core.effects.priors_from_dict`; empty without one)."""
+    path = Path(path)
+    obj = read_json(path, ModelFileError)
+    return priors_from_dict(obj.get("priors", {}) if isinstance(obj, dict) else {}, f"{path}: priors")
 
 
 def load_model(path, elements_per_rod: int | None = None, mass: str | None = None) -> Model:

@@ -45,7 +45,8 @@ def calibrate_folder(data_dir, out, families=None, elements: int | None = None, 
         As :func:`srrr_pin.calibration.calibrate` (``n_folds``, ``freq_noise_pct``); ``elements`` default
         ``CALIBRATION_ELEMENTS``, ``max_effects`` ``MAX_EFFECTS``, ``workers`` up to 2.
     base : str or Path, optional
-        The base model file (``--model``): its parameters, effects and arm are held in every model.
+        The base model file (``--model``): its parameters, effects and arm are held in every model; its
+        ``priors`` section overrides the family table's priors.
     band, leave_out_nodes, identification_pictures
         For an FRF folder only.
 
@@ -72,11 +73,12 @@ def calibrate_folder(data_dir, out, families=None, elements: int | None = None, 
         raise SrrrPinError(f"{data_dir}: --band, --leave-out-nodes and --no-identification-pictures are for an "
                            "FRF folder (one with frf/<pose>.uff), and this is a CSV modal-data folder")
     check_output_folder(out, OUTPUTS + (("identification",) if from_frf else ()))
-    params, base_model = Parameters(), None
+    params, base_model, priors = Parameters(), None, None
     if base is not None:  # the base model: its parameters, effects and arm; OUT/model.json adds what is found
-        from ..io.model_file import load_model
+        from ..io.model_file import load_model, load_priors
 
         base_model = load_model(base)
+        priors = load_priors(base)
         params = base_model.parameters
         check_options(base=base_model, where=str(base))
 
@@ -86,7 +88,7 @@ def calibrate_folder(data_dir, out, families=None, elements: int | None = None, 
                                "more")
         return calibrate(measured, families=families, elements=elements, max_effects=max_effects,
                          n_folds=folds, freq_noise_pct=freq_noise, progress=progress, workers=workers,
-                         base=base_model)
+                         base=base_model, priors=priors)
 
     if from_frf:  # identify into OUT/identification/, then calibrate on what was written, all in one output
         from ..calibration.report import write_outputs_into

@@ -64,3 +64,32 @@ def test_a_density_standing_in_for_joint_masses_is_held_to_what_is_plausible():
     z = np.log(fit.x)
     assert np.max(np.abs(z)) > PLAUSIBLE_SD * MATERIAL_PRIOR_SD, fit.x  # the data pull it beyond, still
     assert fit.implausible and "density_factor" in " ".join(fit.implausible)
+
+
+def test_a_model_file_s_priors_section_overrides_the_family_table(tmp_path):
+    import json
+
+    from srrr_pin.core.effects import priors_from_dict
+    from srrr_pin.errors import ModelFileError
+    from srrr_pin.io.model_file import load_model, load_priors
+
+    path = tmp_path / "base.json"
+    path.write_text(json.dumps({"priors": {"material": {"E_factor": {"sd": 0.5}, "density_factor": {"sd": None}},
+                                           "joint_compliance": {"k": {"sd": 2.0}}}}))
+    load_model(path)  # the model file reader accepts and checks the section
+    priors = load_priors(path)
+    assert priors == {("material", "E_factor"): 0.5, ("material", "density_factor"): None,
+                      ("joint_compliance", "k"): 2.0}
+    library = {c.name: c for c in candidate_library(None, (), None, priors)}
+    spec = Spec((library["material"],))
+    assert [p.prior_sd for p in spec.params] == [0.5, None]
+    assert implausible(spec, [0.65, 0.63]) == []  # the paper's Ansys robot, plausible under a wide prior
+    assert library["joint_compliance B (all limbs)"].params[0].prior_sd == 2.0
+    table = {(r["family"], r["parameter"]): r for r in priors_table(library.values())}
+    assert table[("material", "density_factor")]["prior"] == "uniform within the bounds"
+    for bad, message in [({"steel": {}}, "unknown family 'steel'"),
+                         ({"material": {"G_factor": {"sd": 1}}}, "priors.material.G_factor: unknown parameter"),
+                         ({"material": {"E_factor": {"sd": -1}}}, r"priors.material.E_factor.sd: must be positive"),
+                         ({"material": {"E_factor": 0.1}}, r"must be \{\"sd\": number or null\}")]:
+        with pytest.raises(ModelFileError, match=message):
+            priors_from_dict(bad)

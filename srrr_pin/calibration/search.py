@@ -42,8 +42,8 @@ PAIR_SOURCES = 4
 #: From the second step on, the SWAP_SOURCES best new candidates are also tried in place of
 #: each selected effect.
 SWAP_SOURCES = 2
-#: Pairs of families fitted at a step, the best predicted to first order (:func:`family_pair_jobs`).
-FAMILY_PAIRS = 6
+#: Pairs of families fitted at a step, the best predicted to first order (:func:`family_pairs`).
+FAMILY_PAIRS = 4
 #: Largest number of effect records combined (a family block counts each of its records).
 MAX_EFFECTS = 6
 
@@ -98,29 +98,19 @@ def choose(scores: dict, library, overall: int = 3) -> list:
     return chosen
 
 
-def pair_jobs(step_fits, current: Fit, max_effects: int) -> list:
-    """Two additions at once: every compatible pair of the best fitted ones, from two starts each.
-
-    From the two fits' values combined, and from the current fit's values with the new candidates at
-    their own start values: each alone may take the part of the residual that the other explains, and
-    their values combined then start the pair far from where it ends.
-    """
-    jobs = []
+def combined(fa: Fit, fb: Fit, current: Fit, max_effects: int):
+    """The spec of ``fa``'s and ``fb``'s additions to ``current`` together (None: they clash, or exceed the budget)."""
     n_cur = len(current.spec.candidates)
+    spec, new_b = fa.spec, fb.spec.candidates[n_cur:]
+    if len(spec.candidates) + len(new_b) > max_effects or any(conflicts(spec, c) for c in new_b):
+        return None
+    return spec.plus(*new_b)
+
+
+def pair_sources(step_fits, current: Fit) -> list:
+    """The pairs of the :data:`PAIR_SOURCES` best plausible fits of a step."""
     top = sorted((f for f in step_fits if not f.implausible), key=lambda f: f.cv_score)[:PAIR_SOURCES]
-    for i, fa in enumerate(top):
-        for fb in top[i + 1:]:
-            spec, new_b = fa.spec, fb.spec.candidates[n_cur:]
-            if len(spec.candidates) + len(new_b) > max_effects:
-                continue
-            for c in new_b:
-                if conflicts(spec, c):
-                    break
-                spec = spec.plus(c)
-            else:
-                jobs.append(FitJob(spec, np.concatenate([fa.x, fb.x[len(current.x):]])))
-                jobs.append(FitJob(spec, np.concatenate([current.x, Spec(spec.candidates[n_cur:]).x0()])))
-    return jobs
+    return list(combinations(top, 2))
 
 
 def family_representatives(step_fits, current: Fit) -> dict:
@@ -161,29 +151,59 @@ def predicted_pair_sse(current: Fit, fa: Fit, fb: Fit) -> float:
     return float(rest @ rest)
 
 
-def family_pair_jobs(step_fits, current: Fit, max_effects: int) -> list:
-    """The pairs of families predicted to explain most together, each from two starts, whatever each explains alone.
+def family_pairs(step_fits, current: Fit, max_effects: int) -> list:
+    """The pairs of families predicted to explain most together, whatever each explains alone.
 
-    An effect that explains little alone (a payload beside springy feet) never reaches the pairs of
+    An effect that explains little alone (joint masses beside springy feet) never reaches the pairs of
     the best single fits, and once another family has taken the residual its screen falls below any
     threshold.  So every pair of the families' representatives (:func:`family_representatives`) is
     screened to first order from the two fits (:func:`predicted_pair_sse`), and the
-    :data:`FAMILY_PAIRS` best predicted are fitted, from the two fits' values combined and from
-    their start values.
+    :data:`FAMILY_PAIRS` best predicted are fitted.
     """
     reps = family_representatives(step_fits, current)
-    n_cur = len(current.spec.candidates)
-    pairs = []
+    ranked = []
     for fa, fb in combinations([reps[k] for k in sorted(reps)], 2):
-        spec, new_b = fa.spec, fb.spec.candidates[n_cur:]
-        if len(spec.candidates) + len(new_b) > max_effects or any(conflicts(spec, c) for c in new_b):
+        spec = combined(fa, fb, current, max_effects)
+        if spec is not None:
+            ranked.append((predicted_pair_sse(current, fa, fb), spec.name, fa, fb))
+    return [(fa, fb) for _, _, fa, fb in sorted(ranked, key=lambda r: (r[0], r[1]))[:FAMILY_PAIRS]]
+
+
+#: A pair's fit from the two fits' values combined that leaves more than this multiple of the frequency residual
+#: predicted for it (:func:`predicted_pair_sse`) is fitted again from its candidates' start values.
+SHORT_OF_PREDICTION = 2.0
+
+
+def fit_pairs(step_fits, current: Fit, max_effects: int, fitter: Fitter, step) -> list:
+    """The step's pairs (:func:`pair_sources`, :func:`family_pairs`), from two starts where one falls short.
+
+    Each pair is fitted from the two fits' values combined.  Each alone may have taken the part of the
+    residual that the other explains, and their values combined then start the pair far from where it
+    ends (the example lab's springs at A, B, C and masses at A, B, C: 26.5 % cross-validated from there,
+    0.354 % from their start values).  So a pair that leaves more than :data:`SHORT_OF_PREDICTION` times
+    its first-order prediction is fitted again from the current fit's values with its new candidates
+    at their start values, and the better fit stands (:class:`~srrr_pin.calibration.jobs.Fitter`).
+    """
+    n_cur = len(current.spec.candidates)
+    pairs, seen = [], set()
+    for fa, fb in pair_sources(step_fits, current) + family_pairs(step_fits, current, max_effects):
+        spec = combined(fa, fb, current, max_effects)
+        if spec is None or spec.candidates in seen:
             continue
-        pairs.append((predicted_pair_sse(current, fa, fb), spec.plus(*new_b).name, fa, fb, spec.plus(*new_b)))
-    jobs = []
-    for _, _, fa, fb, spec in sorted(pairs, key=lambda p: (p[0], p[1]))[:FAMILY_PAIRS]:
-        jobs.append(FitJob(spec, np.concatenate([fa.x, fb.x[len(current.x):]])))
-        jobs.append(FitJob(spec, np.concatenate([current.x, Spec(spec.candidates[n_cur:]).x0()])))
-    return jobs
+        seen.add(spec.candidates)
+        pairs.append((spec, fa, fb))
+    label = f"step {step}: pairs"
+    fits = fitter([FitJob(spec, np.concatenate([fa.x, fb.x[len(current.x):]])) for spec, fa, fb in pairs], step,
+                  label)
+    best = min(f.train.sse_f for f in step_fits + fits)  # a pair predicted to leave more cannot become the best
+    again = []
+    for (spec, fa, fb), fit in zip(pairs, fits):
+        predicted = predicted_pair_sse(current, fa, fb)
+        if fit.train.sse_f > SHORT_OF_PREDICTION * predicted and predicted < best:
+            again.append(FitJob(spec, np.concatenate([current.x, Spec(spec.candidates[n_cur:]).x0()])))
+    if again:
+        fitter(again, step, f"step {step}: pairs from their start values")
+    return [fitter.known[spec.candidates] for spec, _, _ in pairs]
 
 
 def swap_jobs(chosen, scores, starts, current: Fit) -> list:
@@ -321,10 +341,9 @@ def forward_step(library, current: Fit, step: int, max_effects: int, fitter: Fit
     jobs = [FitJob(current.spec.plus(c), np.concatenate([current.x, starts[c.name]])) for c in chosen]
     jobs += [FitJob(current.spec.plus(*b), np.concatenate([current.x, Spec(b).x0()])) for b in blocks]
     step_fits = fitter(jobs, step, f"step {step}: candidates")
-    more = pair_jobs(step_fits, current, max_effects) + family_pair_jobs(step_fits, current, max_effects)
+    step_fits += fit_pairs(step_fits, current, max_effects, fitter, step)
     if step > 1:
-        more += swap_jobs(chosen, scores, starts, current)
-    step_fits += fitter(more, step, f"step {step}: pairs and swaps")
+        step_fits += fitter(swap_jobs(chosen, scores, starts, current), step, f"step {step}: swaps")
     plausible = [f for f in step_fits if not f.implausible]  # a proxy at an implausible value never explains
     if not plausible:
         return None, scores

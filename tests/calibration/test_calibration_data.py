@@ -59,11 +59,27 @@ def test_the_paper_as_measured_data(tmp_path, capsys):
     s = json.loads((out / "summary.json").read_text())
     assert s["before"]["freq_rms_pct"] == pytest.approx(19.2, abs=0.2)  # stated parameters vs Ansys
     assert not s["shapes"] and s["n_frequencies"] == 12
-    # each pose predicted from the other: what the 12 numbers support
-    assert s["cross_validation"]["after"]["freq_rms_pct"] < 1.0
+    # each pose predicted from the other: what the 12 numbers support with plausible values; an earlier search
+    # took material at E x 0.65, density x 0.63, which the priors call implausible for an aluminium robot
+    assert s["cross_validation"]["after"]["freq_rms_pct"] < 3.5  # seen: 2.94 %
+    assert "material" not in s["families"]
     assert sum(len(e["std"]) for e in s["selected"]) <= 4  # few parameters from 12 numbers
-    assert s["selected"][0]["family"] in ("joint_mass", "material", "payload")
+    assert s["selected"][0]["family"] in ("joint_mass", "payload")
     assert np.isfinite(s["bic"]["after"]) and s["bic"]["after"] < s["bic"]["before"]
+    # 12 numbers cannot tell the mass explanations apart: seen "ambiguous", with joint masses + payload named
+    assert s["verdict"] in ("ambiguous", "not explained") and not s["explained"]
+    if s["verdict"] == "ambiguous":
+        assert s["rivals"] and s["rivals"][0]["differ_most"]
+    # a base model that lifts material's prior gives the earlier answer back: the override is honoured
+    base = tmp_path / "wide.json"
+    base.write_text(json.dumps({"priors": {"material": {"E_factor": {"sd": None}, "density_factor": {"sd": None}}}}))
+    wide = tmp_path / "wide"
+    assert main(["calibrate", str(DATA / "paper_ansys"), "--out", str(wide), "--quiet", "--workers", "1",
+                 "--model", str(base)]) == 0
+    w = json.loads((wide / "summary.json").read_text())
+    assert "material" in w["families"] and w["cross_validation"]["after"]["freq_rms_pct"] < 0.1  # seen: 0.045 %
+    prior = {(r["family"], r["parameter"]): r["prior"] for r in w["priors"]}
+    assert prior[("material", "E_factor")] == "uniform within the bounds"
 
 
 def test_calibrate_rejects_bad_input(tmp_path, capsys):

@@ -20,18 +20,22 @@ def _modules() -> dict:
     return out
 
 
+def _from_target(name: str, path: Path, node: ast.ImportFrom) -> str:
+    """The absolute module that ``from ... import`` names in module ``name`` (relative imports resolved)."""
+    if not node.level:
+        return node.module or ""
+    package = name if path.name == "__init__.py" else name.rsplit(".", 1)[0]
+    base = package.split(".")
+    base = base[:len(base) - node.level + 1]
+    return ".".join(base + ([node.module] if node.module else []))
+
+
 def _imports(name: str, path: Path, tree) -> set:
     """srrr_pin modules that ``name`` imports anywhere (module level or inside functions)."""
-    package = name if path.name == "__init__.py" else name.rsplit(".", 1)[0]
     out = set()
     for node in ast.walk(tree):
         if isinstance(node, ast.ImportFrom):
-            if node.level:
-                base = package.split(".")
-                base = base[:len(base) - node.level + 1]
-                target = ".".join(base + ([node.module] if node.module else []))
-            else:
-                target = node.module or ""
+            target = _from_target(name, path, node)
             if target.startswith("srrr_pin"):
                 out.add(target)
                 out.update(f"{target}.{a.name}" for a in node.names)  # from package import module
@@ -113,16 +117,10 @@ def _layer_imports(name: str, path: Path, tree) -> list:
     ``from srrr_pin import errors`` imports the module ``srrr_pin.errors`` (layer errors), ``from srrr_pin import
     build_model`` the facade (layer srrr_pin).
     """
-    package = name if path.name == "__init__.py" else name.rsplit(".", 1)[0]
     out = []
     for node in ast.walk(tree):
         if isinstance(node, ast.ImportFrom):
-            if node.level:
-                base = package.split(".")
-                base = base[:len(base) - node.level + 1]
-                target = ".".join(base + ([node.module] if node.module else []))
-            else:
-                target = node.module or ""
+            target = _from_target(name, path, node)
             if target == "srrr_pin":  # names of the package: its modules or the facade's re-exports
                 out.extend((node.lineno, f"srrr_pin.{a.name}", _layer(f"srrr_pin.{a.name}")) for a in node.names)
             elif target.startswith("srrr_pin."):

@@ -2,8 +2,9 @@
 
 A rival is a plausible fit (:mod:`~srrr_pin.calibration.priors`) of the search's log that
 
-* is not nested with the selected one (neither holds all the other's effects: more or less of the
-  same physics is no rival);
+* is not nested with the selected one: neither's :func:`footprint` holds the other's (more or less of
+  the same physics, or the same at a finer grain, one value per limb instead of one for all, is no
+  rival);
 * predicts the left-out poses at the noise level itself (:func:`~srrr_pin.calibration.verdict.passes`);
 * is not predicted worse with significance: the selected fit's mode-by-mode gain over it
   (:func:`~srrr_pin.calibration.search.paired_gain`) stays below
@@ -28,6 +29,29 @@ MAX_RIVALS = 5
 DIFFER_MOST = 5
 
 
+def footprint(spec) -> frozenset:
+    """Where a spec's effects act: (family, joint or rod, limb) for every limb each covers.
+
+    A candidate for all limbs covers each limb; an arm factor on all six joints covers each joint; a
+    span of a rod covers that rod.  Two specs of which one's footprint holds the other's describe the
+    same physics, one of them more of it or at a finer grain.
+    """
+    out = set()
+    for c in spec.candidates:
+        template = c.template
+        if isinstance(template, tuple):  # a mass at every sensor
+            out.add((c.family, "sensors", None))
+            continue
+        if c.family == "arm_joint_compliance":
+            joint = getattr(template, "joint", None)
+            out.update((c.family, j, None) for j in ((joint,) if joint else range(1, 7)))
+            continue
+        site = getattr(template, "joint", None) or getattr(template, "rod", None)
+        limbs = template.limbs() if hasattr(template, "limbs") else (None,)
+        out.update((c.family, site, limb) for limb in limbs)
+    return frozenset(out)
+
+
 def find_rivals(selected, fits, noise: dict, measured=None) -> list:
     """The rivals of ``selected`` among ``fits`` (the search's log of (step, Fit)).
 
@@ -38,12 +62,12 @@ def find_rivals(selected, fits, noise: dict, measured=None) -> list:
         file, with ``std``), ``cv_freq_rms_pct``, ``cv_score``, ``paired_gain`` (the selected
         fit's gain over it, a normal quantile), ``differ_most`` (:func:`where_they_differ`).
     """
-    chosen = set(selected.spec.candidates)
+    chosen = footprint(selected.spec)
     if not chosen or noise.get("reference_freq_pct") is None:
         return []
     found = []
     for _, fit in fits:
-        own = set(fit.spec.candidates)
+        own = footprint(fit.spec)
         if fit.implausible or not own or own <= chosen or own >= chosen:
             continue
         if not passes(fit, noise):

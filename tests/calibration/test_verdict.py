@@ -6,16 +6,19 @@ import numpy as np
 import pytest
 from scipy.stats import chi2, f
 
-from srrr_pin.calibration.rivals import find_rivals, where_they_differ
+from srrr_pin.calibration.candidates import Spec, candidate_library
+from srrr_pin.calibration.rivals import find_rivals, footprint, where_they_differ
 from srrr_pin.calibration.verdict import MAX_NOISE_FACTOR, VERDICT_P, held_out_test, passes
 
+LIBRARY = {c.name: c for c in candidate_library()}
 
-def _fit(errors_pct, n_params=2, candidates=("a",), implausible=(), losses=None):
+
+def _fit(errors_pct, n_params=2, candidates=("payload",), implausible=(), losses=None):
     per_pose = {f"P{i}": {"freq_error_pct": list(e), "mac": None} for i, e in enumerate(errors_pct)}
     cv = SimpleNamespace(per_pose=per_pose, freq_rms_pct=float(np.sqrt(np.mean(np.square(np.concatenate(
         [np.asarray(e) for e in errors_pct]))))), mode_losses=lambda sf, ss, e=errors_pct: np.square(
         np.concatenate([np.asarray(x) for x in e]) / 100 / sf))
-    spec = SimpleNamespace(candidates=tuple(candidates), name=" + ".join(candidates), families=list(candidates))
+    spec = Spec(tuple(LIBRARY[c] for c in candidates))
     return SimpleNamespace(cv=cv, train=cv, n_params=n_params, spec=spec, implausible=list(implausible),
                            cv_score=float(np.sum(np.square(np.concatenate([np.asarray(e) for e in errors_pct])))),
                            sigma_f=0.003, sigma_s=0.03, x=np.zeros(n_params), std=np.zeros(n_params))
@@ -51,14 +54,15 @@ def test_rivals_are_plausible_unnested_fits_at_the_noise_that_the_selected_does_
     rng = np.random.default_rng(2)
     noise = {"reference_freq_pct": 0.3, "reference_dof": None}
     base = 0.3 * rng.standard_normal((10, 6))
-    selected = _fit(base, candidates=("feet",))
-    rival = _fit(base + 0.05 * rng.standard_normal(base.shape), candidates=("rod span",))
-    nested = _fit(base, candidates=("feet", "payload"))
+    selected = _fit(base, candidates=("foot_compliance (limb 2)",))
+    rival = _fit(base + 0.05 * rng.standard_normal(base.shape), candidates=("rod_stiffness limb 2 CD",))
+    nested = _fit(base, candidates=("foot_compliance (limb 2)", "payload"))
+    finer = _fit(base, candidates=("foot_compliance (all limbs)",))  # more of the same physics: no rival
     proxy = _fit(base, candidates=("material",), implausible=["material: E_factor = 0.7"])
-    poor = _fit(3 * base, candidates=("drives",))
-    fits = [(1, f) for f in (selected, rival, nested, proxy, poor)]
+    poor = _fit(3 * base, candidates=("joint_compliance A (all limbs)",))
+    fits = [(1, f) for f in (selected, rival, nested, finer, proxy, poor)]
     found = find_rivals(selected, fits, noise)
-    assert [r["name"] for r in found] == ["rod span"]
+    assert [r["name"] for r in found] == ["rod_stiffness limb 2 CD"]
     largest = np.max(np.abs(np.array([rival.train.per_pose[f"P{i}"]["freq_error_pct"] for i in range(10)]) - base))
     assert found[0]["differ_most"][0]["difference_sd"] == pytest.approx(largest / 0.3, rel=1e-9)
     assert len(found[0]["differ_most"]) == 5
@@ -71,3 +75,13 @@ def test_where_two_fits_differ_most():
     rows = where_they_differ(a, b, 0.3, n=2)
     assert [(r["pose"], r["mode"]) for r in rows] == [("P0", 2), ("P1", 3)]
     assert rows[0]["difference_pct"] == pytest.approx(1.2) and rows[0]["difference_sd"] == pytest.approx(4.0)
+
+
+def test_one_value_for_all_limbs_and_one_per_limb_are_the_same_physics():
+    everywhere = Spec((LIBRARY["joint_compliance A (all limbs)"], LIBRARY["joint_compliance B (all limbs)"]))
+    per_limb = Spec((LIBRARY["joint_compliance B (all limbs)"],)
+                    + tuple(LIBRARY[f"joint_compliance A (limb {i})"] for i in range(1, 5)))
+    assert footprint(everywhere) == footprint(per_limb)
+    assert footprint(Spec((LIBRARY["joint_compliance A (limb 3)"],))) < footprint(everywhere)
+    assert not footprint(Spec((LIBRARY["joint_mass A (all limbs)"],))) & footprint(everywhere)
+    assert footprint(Spec((LIBRARY["payload"],))) == {("payload", None, None)}

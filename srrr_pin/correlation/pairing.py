@@ -184,10 +184,10 @@ def measured_groups(freq_hz, tolerance: float = MEASURED_GROUP_TOLERANCE) -> tup
 def canonical_basis(Psi) -> np.ndarray:
     """An orthonormal basis of the span of the columns of ``Psi``, the same whatever basis they span it in.
 
-    The span's orthonormal basis Q (QR) is turned by the eigenvectors V of ``Q^T W Q``, with W a
-    fixed diagonal weight ``diag(1, 2, ..., n) / n``: any other basis of the span, Q R with R
+    The span's orthonormal basis Q (QR) is turned by the eigenvectors V of ``Q^T W Q``, with
+    ``W = G^T G`` for a fixed dense generic matrix G: any other basis of the span, Q R with R
     orthogonal, gives ``R^T Q^T W Q R``, whose eigenvectors are ``R^T V``, so ``Q V`` is unchanged.
-    Each column's largest entry is made positive.
+    Each column's sign is :func:`sign_of`'s.
 
     Parameters
     ----------
@@ -197,16 +197,27 @@ def canonical_basis(Psi) -> np.ndarray:
     Returns
     -------
     ndarray, shape (n, g)
-        Orthonormal columns, in descending order of their weighted mean position ``u^T W u``.
+        Orthonormal columns, in descending order of ``u^T W u``.
     """
     Q = np.linalg.qr(np.asarray(Psi, dtype=float))[0]
     n = Q.shape[0]
-    W = np.arange(1, n + 1) / n
-    # the eigenvectors of Q^T W Q are the right singular vectors of W^(1/2) Q (no eigen solver outside core.modal)
-    V = np.linalg.svd(np.sqrt(W)[:, None] * Q, full_matrices=False)[2].T
+    # W = G^T G for a fixed dense generic G: a diagonal W can weigh the two modes of a symmetric pose's pair
+    # alike (Q^T W Q a multiple of I, its eigenvectors undetermined); the eigenvectors of Q^T W Q are the right
+    # singular vectors of G Q (no eigen solver outside core.modal)
+    G = np.sin(np.outer(np.arange(1, n + 1), np.arange(1, n + 1)) * (1.0 + np.sqrt(5.0)) / 2.0)
+    V = np.linalg.svd(G @ Q, full_matrices=False)[2].T
     U = Q @ V
-    big = np.argmax(np.abs(U), axis=0)
-    return U * np.sign(U[big, np.arange(U.shape[1])])
+    return U * sign_of(U)[None, :]
+
+
+def sign_of(U) -> np.ndarray:
+    """A sign per column of ``U`` (n, g) that no solver's or data's sign convention decides: that of its
+    product with a fixed generic vector (a largest entry can tie in magnitude with one of the other sign at
+    a symmetric pose, and round-off then decides)."""
+    U = np.asarray(U, dtype=float).reshape(len(U), -1)
+    c = np.sin(1.0 + np.arange(U.shape[0]) * (1.0 + np.sqrt(5.0)) / 2.0)
+    d = c @ U
+    return np.where(d < 0, -1.0, 1.0)
 
 
 def subspace_members(meas_freq, meas_shapes, tolerance: float = MEASURED_GROUP_TOLERANCE) -> tuple:

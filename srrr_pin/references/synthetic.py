@@ -15,7 +15,7 @@ from ..core.interpolation import sensor_matrix
 from ..core.modal import compute_modes
 from ..core.model import set_pose
 from ..core.parameters import LIMBS
-from ..correlation.pairing import model_groups
+from ..correlation.pairing import canonical_basis, model_groups, sign_of
 from ..io.measured import MeasuredData, PoseModes, Sensor
 
 #: A sensor layout like a lab's: three platform points and the middle of every BC and CD rod.
@@ -99,6 +99,37 @@ def _on_plate(ref, plate, half_width, R, uvw) -> np.ndarray:
     return out
 
 
+def solver_independent(freq_hz, shapes):
+    """The truth's modes at the sensors as no eigen solver's choice of sign or basis shapes them.
+
+    An eigen solver returns each mode with an arbitrary sign, and a repeated group in an arbitrary basis
+    (OpenSees' ARPACK returned another one after other models had been solved in the same process):
+    noise added to those would make other data from the same seed.  So each mode takes the sign of
+    :func:`~srrr_pin.correlation.pairing.sign_of`, and each repeated group (within 1e-6) becomes the
+    canonical orthonormal basis of
+    its span (:func:`~srrr_pin.correlation.pairing.canonical_basis`), before the seed's basis and noise.
+
+    Parameters
+    ----------
+    freq_hz : ndarray, shape (n,)
+    shapes : ndarray, shape (n, sensors, 3)
+
+    Returns
+    -------
+    (ndarray, ndarray)
+        ``freq_hz`` and the shapes.
+    """
+    out = np.array(shapes, dtype=float, copy=True)
+    for g in model_groups(freq_hz, 1e-6):
+        rows = list(g)
+        flat = out[rows].reshape(len(g), -1)
+        if len(g) > 1:
+            out[rows] = canonical_basis(flat.T).T.reshape(out[rows].shape)
+        else:
+            out[rows] = out[rows] * sign_of(flat.T)[0]
+    return freq_hz, out
+
+
 def synthesize(model, poses, sensors=DEFAULT_SENSORS, n_modes: int = 6, freq_noise: float = 0.003,
                shape_noise: float = 0.03, missing: float = 0.1, with_shapes: bool = True, seed: int = 0,
                source: str = "srrr", spurious: int = 0, n_missing: int | None = None,
@@ -147,7 +178,9 @@ def synthesize(model, poses, sensors=DEFAULT_SENSORS, n_modes: int = 6, freq_noi
         for i in rng.choice(len(poses), size=spurious, replace=spurious > len(poses)):
             extra[poses[int(i)].name] = extra.get(poses[int(i)].name, 0) + 1
     for pose in poses:
-        f, shapes = _truth_modes(model, pose, sensors, n_modes, source, truth_options)
+        # two modes beyond the last: a repeated pair that the last mode is one of is then seen whole
+        f, shapes = solver_independent(*_truth_modes(model, pose, sensors, n_modes + 2, source, truth_options))
+        f, shapes = f[:n_modes], shapes[:n_modes]
         # an arbitrary basis inside repeated groups
         for g in model_groups(f, 1e-6):
             if len(g) > 1:

@@ -44,6 +44,11 @@ class Runner:
                 p.terminate()
             for p in processes:
                 p.join(5)
+            # the executor's manager thread closes its wake-up pipe once it sees the workers gone; an exit before
+            # that races with it (Python 3.11's _python_exit writes to the pipe as it closes: EBADF on stderr)
+            manager = getattr(self.pool, "_executor_manager_thread", None)
+            if manager is not None:
+                manager.join(5)
         else:
             self.pool.shutdown()
 

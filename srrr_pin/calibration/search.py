@@ -272,12 +272,17 @@ def search(problem: Problem, library, max_effects: int, runner, progress: bool =
 
 
 def local_variants(library, candidate) -> list:
-    """The local candidates a global one stands for: the same joint or rod on each limb, each foot, each arm joint."""
+    """The local candidates a global one stands for: the same joint or rod on each limb, each foot, each arm joint.
+
+    One arm joint's k (a local candidate) may stand for all six too: a forward step finds the joint that
+    moves the measured modes most, and it takes the others' softening with it (six joints softer by six
+    amounts: joint 1 alone at 0.54 of its stated k, the truth 0.5).
+    """
+    if candidate.family == "arm_joint_compliance":
+        return [c for c in library if c.family == candidate.family and c.scope == "local"]  # the six joints' own k
     if candidate.scope != "global":
         return []
     site = {key: getattr(candidate.template, key, None) for key in ("joint", "rod")}
-    if candidate.family == "arm_joint_compliance":
-        site = {}  # the six joints' own k
     return [c for c in library if c.family == candidate.family and c.scope == "local"
             and all(getattr(c.template, key, None) == v for key, v in site.items() if v is not None)]
 
@@ -286,8 +291,13 @@ def local_start(global_candidate, values, local) -> list:
     """Start values of a local variant from its global candidate's fitted ``values``.
 
     A parameter of the same key takes the global value; a local stiffness under a global factor
-    (the arm's joints) takes the factor times its stated value (its neutral one).
+    (the arm's joints) takes the factor times its stated value (its neutral one).  From one arm joint's
+    k, the variant itself keeps its value and each other joint takes the same fraction of its stated k.
     """
+    if local == global_candidate:
+        return list(values)
+    if global_candidate.family == "arm_joint_compliance" and global_candidate.scope == "local":
+        return [values[0] / global_candidate.params[0].neutral * p.neutral for p in local.params]
     by_key = {(p.key, p.index): v for p, v in zip(global_candidate.params, values)}
     out = []
     for p in local.params:
@@ -310,9 +320,9 @@ def refine(current: Fit, library, fitter: Fitter, max_effects: int) -> Fit:
     k = 0
     while k < len(current.spec.candidates):
         cand = current.spec.candidates[k]
-        variants = local_variants(library, cand)
         others = current.spec.without(k)
-        if not variants or len(others.candidates) + len(variants) > max_effects or any(
+        variants = [v for v in local_variants(library, cand) if v not in others.candidates]
+        if variants in ([], [cand]) or len(others.candidates) + len(variants) > max_effects or any(
                 conflicts(others, v) for v in variants):
             k += 1
             continue

@@ -316,18 +316,28 @@ def refine(current: Fit, library, fitter: Fitter, max_effects: int) -> Fit:
     One value for all limbs (or all six arm joints) is what a forward step finds first; the truth may
     differ from limb to limb or joint to joint (worn drives, each by its own amount).  Each variant
     starts from the global value.
+
+    The six arm joints may not fit the budget beside the other effects selected.  Those may be what one
+    factor for all six left to proxies (six joints softer by six amounts: the factor plus a payload,
+    5.3 % cross-validated), so the six joints are then fitted beside the others of their family alone.
     """
     k = 0
     while k < len(current.spec.candidates):
-        cand = current.spec.candidates[k]
-        others = current.spec.without(k)
-        variants = [v for v in local_variants(library, cand) if v not in others.candidates]
-        if variants in ([], [cand]) or len(others.candidates) + len(variants) > max_effects or any(
+        cands = current.spec.candidates
+        cand = cands[k]
+        variants = [v for v in local_variants(library, cand) if v == cand or v not in cands]
+        keep = [i for i in range(len(cands)) if i != k]
+        if cand.family == "arm_joint_compliance" and len(keep) + len(variants) > max_effects:
+            keep = [i for i in keep if cands[i].family == cand.family]
+        others = Spec(tuple(cands[i] for i in keep))
+        if variants in ([], [cand]) or len(keep) + len(variants) > max_effects or any(
                 conflicts(others, v) for v in variants):
             k += 1
             continue
-        values = current.x[sum(len(c.params) for c in current.spec.candidates[:k]):][:len(cand.params)]
-        start = np.concatenate([current.values_without(k)] + [local_start(cand, values, v) for v in variants])
+        ends = np.cumsum([0] + [len(c.params) for c in cands])
+        kept = [current.x[ends[i]:ends[i + 1]] for i in keep]
+        values = current.x[ends[k]:ends[k + 1]]
+        start = np.concatenate(kept + [local_start(cand, values, v) for v in variants])
         refined = fitter([FitJob(others.plus(*variants), start)], "refine", f"refine {cand.name}")[0]
         if not refined.implausible and significantly_better(refined, current):
             current = refined  # its locals go last: the next candidate is at the same position k

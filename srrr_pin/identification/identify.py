@@ -407,7 +407,8 @@ def pose_modes(idf: Identified, sensors, weak: str = "frequency"):
     """The measured modes of one pose (:class:`~srrr_pin.io.measured.PoseModes`) from its identification.
 
     Labels 1, 2, ... ascending in frequency; shapes at ``sensors`` (NaN where no channel); a weak mode as
-    ``weak`` says (:data:`WEAK_POLICIES`).  ``None`` when no mode is left.
+    ``weak`` says (:data:`WEAK_POLICIES`); ``resolution`` the damping ratio (one reference cannot separate
+    modes closer than their half-power half-bandwidth).  ``None`` when no mode is left.
     """
     from ..io.measured import PoseModes
 
@@ -418,11 +419,14 @@ def pose_modes(idf: Identified, sensors, weak: str = "frequency"):
         return None
     shapes = idf.sensor_shapes(sensors)[keep]
     damping = idf.damping[keep].copy()
+    # one reference: modes closer than the half-power half-bandwidth (relative: the damping ratio) come out as
+    # one, a blend; the identified damping, also of a weak mode, is the best estimate of that width
+    resolution = idf.damping[keep].copy()
     if weak == "frequency":
         w = idf.weak[keep]
         shapes[w] = np.nan
         damping[w] = np.nan
-    return PoseModes(np.arange(1, int(keep.sum()) + 1), idf.freq_hz[keep], shapes, damping)
+    return PoseModes(np.arange(1, int(keep.sum()) + 1), idf.freq_hz[keep], shapes, damping, resolution)
 
 
 def identify(frf_data, lower_hz: float, upper_hz: float, weak: str = "frequency", **options) -> tuple:

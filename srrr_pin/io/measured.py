@@ -3,9 +3,14 @@
 A folder holds ``poses.csv``, ``modes.csv``, ``sensors.csv`` and optionally
 ``shapes.csv``.  ``mode`` is a label within its pose (1, 2, ... in ascending
 frequency of the modes that were identified), not the model's mode number.
-``modes.csv`` may carry one more column, ``damping_ratio`` (viscous damping ratio,
-dimensionless, in [0, 1); an empty cell: not identified), as modal identification
-from FRFs writes it (:func:`write_measured`); calibration does not use it.
+``modes.csv`` may carry two more columns, as modal identification from FRFs writes them
+(:func:`write_measured`): ``damping_ratio`` (viscous damping ratio, dimensionless, in
+[0, 1); an empty cell: not identified; calibration does not fit it) and ``resolution``
+(dimensionless, in [0, 1); an empty cell: resolved): the relative half-width around the
+mode's frequency within which the test could not have told two modes apart.  With one
+reference (a hammer test) that is the half-power half-bandwidth, the damping ratio: two
+modes closer than it come out as one measured mode, a blend of both, which calibration
+compares with the model modes inside that width as one subspace.
 
 Every problem is an error naming the file, row and column: a bad value, a
 duplicated id, a mode of an unknown pose, a shape of an unknown mode, an unknown
@@ -81,19 +86,25 @@ class PoseModes:
     damping : ndarray or None, shape (m,)
         Viscous damping ratio of each mode (dimensionless); NaN where not identified.
         ``None``: no damping given (``modes.csv`` without ``damping_ratio``).
+    resolution : ndarray or None, shape (m,)
+        Relative half-width around each mode's frequency within which the test could not have
+        separated two modes (dimensionless; one reference: the damping ratio); NaN: resolved.
+        ``None``: not given (``modes.csv`` without ``resolution``).
     """
 
     labels: np.ndarray
     freq_hz: np.ndarray
     shapes: np.ndarray | None = None
     damping: np.ndarray | None = None
+    resolution: np.ndarray | None = None
 
     def take(self, index) -> PoseModes:
-        """The modes at positions ``index`` (0-based), labels, shapes and damping kept."""
+        """The modes at positions ``index`` (0-based), labels, shapes, damping and resolution kept."""
         index = np.asarray(index, dtype=int)
         return PoseModes(self.labels[index], self.freq_hz[index],
                          None if self.shapes is None else self.shapes[index],
-                         None if self.damping is None else self.damping[index])
+                         None if self.damping is None else self.damping[index],
+                         None if self.resolution is None else self.resolution[index])
 
 
 @dataclass
@@ -121,6 +132,10 @@ class MeasuredData:
     @property
     def has_damping(self) -> bool:
         return any(m.damping is not None for m in self.modes.values())
+
+    @property
+    def has_resolution(self) -> bool:
+        return any(m.resolution is not None for m in self.modes.values())
 
     def pose(self, name: str):
         return next(p for p in self.poses if p.name == name)
@@ -198,21 +213,27 @@ def sensors_from_table(table) -> list:
 
 #: Optional column of ``modes.csv``: the viscous damping ratio of the mode (dimensionless).
 DAMPING_COLUMN = "damping_ratio"
+#: Optional column of ``modes.csv``: the relative half-width within which the test could not separate two
+#: modes (dimensionless; one reference: the damping ratio).
+RESOLUTION_COLUMN = "resolution"
 
 
-def damping_value(table, index: int) -> float:
-    """The damping ratio of row ``index``: in [0, 1), NaN for an empty cell; else an error naming file, row, column."""
-    value = table.number(index, DAMPING_COLUMN, optional=True)
+def damping_value(table, index: int, column: str = DAMPING_COLUMN) -> float:
+    """The damping ratio (or resolution) of row ``index``: in [0, 1), NaN for an empty cell; else an error
+    naming file, row, column."""
+    value = table.number(index, column, optional=True)
     if not np.isnan(value) and not 0.0 <= value < 1.0:
-        raise table.error(index, DAMPING_COLUMN, f"damping ratio must lie in [0, 1) (dimensionless, not %), "
-                          f"got {value!r}")
+        what = "damping ratio" if column == DAMPING_COLUMN else column
+        raise table.error(index, column, f"{what} must lie in [0, 1) (dimensionless, not %), got {value!r}")
     return value
 
 
 def read_modes(path, pose_names) -> dict:
-    """``modes.csv``: ``pose,mode,freq_hz[,damping_ratio]`` -> pose -> PoseModes (labels, freq_hz, damping)."""
-    table = read_table(path, ("pose", "mode", "freq_hz"), optional_columns=(DAMPING_COLUMN,))
+    """``modes.csv``: ``pose,mode,freq_hz[,damping_ratio][,resolution]`` -> pose -> PoseModes (labels, freq_hz,
+    damping, resolution)."""
+    table = read_table(path, ("pose", "mode", "freq_hz"), optional_columns=(DAMPING_COLUMN, RESOLUTION_COLUMN))
     with_damping = DAMPING_COLUMN in table.columns
+    with_resolution = RESOLUTION_COLUMN in table.columns
     rows: dict = {}
     seen = {}
     for i in range(len(table)):
@@ -229,7 +250,8 @@ def read_modes(path, pose_names) -> dict:
         if f <= 0:
             raise table.error(i, "freq_hz", f"frequency must be positive, got {f!r}")
         zeta = damping_value(table, i) if with_damping else np.nan
-        rows.setdefault(pose, []).append((label, f, table.lines[i], zeta))
+        width = damping_value(table, i, RESOLUTION_COLUMN) if with_resolution else np.nan
+        rows.setdefault(pose, []).append((label, f, table.lines[i], zeta, width))
     out = {}
     for pose in pose_names:
         if pose not in rows:
@@ -242,7 +264,8 @@ def read_modes(path, pose_names) -> dict:
                 raise DataFormatError(f"pose {pose}: mode {labels[k]} ({freqs[k]} Hz) is below mode "
                                       f"{labels[k - 1]} ({freqs[k - 1]} Hz); labels must ascend in frequency",
                                       path, entries[k][2], "freq_hz")
-        out[pose] = PoseModes(labels, freqs, damping=np.array([e[3] for e in entries]) if with_damping else None)
+        out[pose] = PoseModes(labels, freqs, damping=np.array([e[3] for e in entries]) if with_damping else None,
+                              resolution=np.array([e[4] for e in entries]) if with_resolution else None)
     return out
 
 
@@ -321,7 +344,8 @@ def write_measured(folder, data: MeasuredData) -> Path:
     """Write ``data`` as a measured-data folder that :func:`read_measured` reads back.
 
     ``poses.csv``, ``sensors.csv``, ``modes.csv`` (with a ``damping_ratio`` column when any
-    pose has damping; an empty cell where a mode's damping is NaN) and ``shapes.csv`` when
+    pose has damping, a ``resolution`` column when any pose has one; an empty cell where a
+    mode's value is NaN) and ``shapes.csv`` when
     any pose has shapes (one row per mode and sensor that has a value; a direction not
     measured is an empty cell).  Floats are written so that they read back exactly.
 
@@ -344,15 +368,17 @@ def write_measured(folder, data: MeasuredData) -> Path:
     folder.mkdir(parents=True, exist_ok=True)
     write_poses(folder / "poses.csv", data.poses)
     write_sensors(folder / "sensors.csv", data.sensors)
-    damping = data.has_damping
+    damping, resolution = data.has_damping, data.has_resolution
     with open(folder / "modes.csv", "w", newline="") as fh:
         w = csv.writer(fh)
-        w.writerow(["pose", "mode", "freq_hz"] + ([DAMPING_COLUMN] if damping else []))
+        w.writerow(["pose", "mode", "freq_hz"] + ([DAMPING_COLUMN] if damping else [])
+                   + ([RESOLUTION_COLUMN] if resolution else []))
         for pose in data.poses:
             pm = data.modes[pose.name]
             for k, label in enumerate(pm.labels):
                 zeta = [] if not damping else [_number(np.nan if pm.damping is None else pm.damping[k])]
-                w.writerow([pose.name, int(label), _number(pm.freq_hz[k]), *zeta])
+                width = [] if not resolution else [_number(np.nan if pm.resolution is None else pm.resolution[k])]
+                w.writerow([pose.name, int(label), _number(pm.freq_hz[k]), *zeta, *width])
     shapes = folder / "shapes.csv"
     if data.has_shapes:
         with open(shapes, "w", newline="") as fh:

@@ -165,3 +165,24 @@ def test_a_shape_row_with_no_value_is_an_error(folder):
         read_measured(folder)
     _edit(folder / "shapes.csv", "E01,1,p1,,,", "E01,1,p1,,0.821495,")
     assert np.isnan(read_measured(folder).modes["E01"].shapes[0, 0, [0, 2]]).all()
+
+
+def test_resolution_column_is_read_checked_carried_and_written_back(folder, tmp_path):
+    from srrr_pin.io.measured import write_measured
+
+    text = (folder / "modes.csv").read_text().splitlines()
+    out = [text[0] + ",resolution"] + [line + (",0.012" if k != 1 else ",") for k, line in enumerate(text[1:])]
+    (folder / "modes.csv").write_text("\n".join(out) + "\n")
+    data = read_measured(folder)
+    assert data.has_resolution and not data.has_damping
+    pm = data.modes["E01"]
+    assert pm.resolution[0] == 0.012 and np.isnan(pm.resolution[1])  # an empty cell: resolved
+    kept = data.without_modes({"E01": [0]}).modes["E01"]
+    assert np.isnan(kept.resolution[0]) and list(kept.resolution[1:]) == list(pm.resolution[2:])
+    back = read_measured(write_measured(tmp_path / "out", data))
+    assert (tmp_path / "out" / "modes.csv").read_text().splitlines()[0] == "pose,mode,freq_hz,resolution"
+    assert np.array_equal(back.modes["E01"].resolution, pm.resolution, equal_nan=True)
+    (folder / "modes.csv").write_text("\n".join(out).replace(",0.012", ",1.2", 1) + "\n")
+    with pytest.raises(DataFormatError, match=r"modes.csv, row 2, column 'resolution': resolution must lie in "
+                                              r"\[0, 1\) \(dimensionless, not %\), got 1.2"):
+        read_measured(folder)

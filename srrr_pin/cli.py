@@ -151,6 +151,7 @@ def cmd_calibrate(args) -> int:
 
     run = calibrate_folder(args.data_dir, args.out, families=args.families, elements=args.elements,
                            max_effects=args.max_effects, folds=args.folds, freq_noise=args.freq_noise,
+                           shape_noise=args.shape_noise,
                            workers=args.workers, base=args.model, band=args.band,
                            leave_out_nodes=args.leave_out_nodes,
                            identification_pictures=not args.no_identification_pictures, progress=not args.quiet)
@@ -331,6 +332,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--folds", type=int, default=4, help="leave-poses-out cross-validation folds (default 4)")
     p.add_argument("--freq-noise", type=float, default=None, metavar="PCT",
                    help="known frequency noise (%%), to judge whether the residual is explained")
+    p.add_argument("--shape-noise", type=float, default=None, metavar="PCT",
+                   help="known shape noise (%% of each shape's largest entry), to judge which shapes lie beyond "
+                        "their noise (default: the fit's own shape residual level)")
     p.add_argument("--workers", type=int, default=None, help="worker processes (default: up to 2)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     _add_identify_options(p, "FRF folder: ")

@@ -155,6 +155,9 @@ CASES = [
     ("calibrate: --freq-noise", lambda f: ["calibrate", str(ANSYS), "--out", f"{f.tmp}/o", "--freq-noise", "-1"],
      lambda f: calibrate_folder(ANSYS, f.tmp / "o", freq_noise=-1.0),
      r"--freq-noise must be a positive percentage, got -1.0"),
+    ("calibrate: --shape-noise", lambda f: ["calibrate", str(ANSYS), "--out", f"{f.tmp}/o", "--shape-noise", "150"],
+     lambda f: calibrate_folder(ANSYS, f.tmp / "o", shape_noise=150.0),
+     r"--shape-noise must be a percentage in \(0, 100\) of each shape's largest entry, got 150.0"),
     ("calibrate: FRF options for a CSV folder",
      lambda f: ["calibrate", str(ANSYS), "--out", f"{f.tmp}/o", "--band", "10", "100"],
      lambda f: calibrate_folder(ANSYS, f.tmp / "o", band=[10.0, 100.0]),
@@ -310,6 +313,7 @@ def test_the_library_refuses_what_the_command_line_refuses(files, capsys, argv, 
     ({"max_effects": 0}, "--max-effects must be >= 1, got 0"),
     ({"n_folds": 1}, r"--folds must be >= 2 \(cross-validation leaves poses out\), got 1"),
     ({"freq_noise_pct": -0.3}, "--freq-noise must be a positive percentage, got -0.3"),
+    ({"shape_noise_pct": 0.0}, r"--shape-noise must be a percentage in \(0, 100\)"),
 ])
 def test_calibrate_itself_refuses_what_the_command_refuses(options, message):
     """A notebook user calling srrr_pin.calibration.calibrate gets the command's refusals, before any work."""

@@ -28,14 +28,15 @@ SAME_ROBOT_FACTOR = 10.0
 
 
 def check_options(workers: int = 1, elements: int = 1, max_effects: int = 1, n_folds: int = 2,
-                  freq_noise_pct: float | None = None, base=None, where: str = "") -> None:
+                  freq_noise_pct: float | None = None, base=None, where: str = "",
+                  shape_noise_pct: float | None = None) -> None:
     """The calibration's options, before any work (the messages name them as the command line does).
 
     Raises
     ------
     SrrrPinError
         ``workers``, ``elements`` or ``max_effects`` below 1, ``n_folds`` below 2, ``freq_noise_pct``
-        not a positive number, a base model with joint dampers (``where``: its file).
+        or ``shape_noise_pct`` not a positive number, a base model with joint dampers (``where``: its file).
     """
     if workers < 1:
         raise SrrrPinError(f"--workers must be >= 1, got {workers}")
@@ -47,6 +48,9 @@ def check_options(workers: int = 1, elements: int = 1, max_effects: int = 1, n_f
         raise SrrrPinError(f"--folds must be >= 2 (cross-validation leaves poses out), got {n_folds}")
     if freq_noise_pct is not None and not (math.isfinite(freq_noise_pct) and freq_noise_pct > 0):
         raise SrrrPinError(f"--freq-noise must be a positive percentage, got {freq_noise_pct}")
+    if shape_noise_pct is not None and not (math.isfinite(shape_noise_pct) and 0 < shape_noise_pct < 100):
+        raise SrrrPinError(f"--shape-noise must be a percentage in (0, 100) of each shape's largest entry, got "
+                           f"{shape_noise_pct}")
     if base is not None and getattr(base, "dampers", None):
         raise SrrrPinError(f"--model {where or 'BASE'}: a base model with joint dampers is not supported by "
                            "calibrate (it fits undamped frequencies and a Rayleigh law); remove 'joint_dampers'")

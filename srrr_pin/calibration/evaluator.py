@@ -22,7 +22,7 @@ from ..core.kinematics import stack_geometries
 from ..core.modal import frequencies_hz, solve_eigen
 from ..core.model import set_pose
 from ..core.parameters import Parameters
-from ..correlation.pairing import compared_shapes, mask_classes, pair_modes
+from ..correlation.pairing import compared_frequencies, compared_shapes, mask_classes, pair_modes
 from .base import NO_BASE, Base
 from .candidates import Spec
 from .linear import changed_block, linear_part
@@ -42,6 +42,7 @@ class PoseWork:
     n_model: int  # model modes paired against: the highest measured label plus the margin
     K0: object = None
     M0: object = None
+    resolution: np.ndarray | None = None  # (m,) measured: within it a mode may be a blend (PoseModes.resolution)
 
 
 #: Parameter points whose models, modal solutions and Jacobian rows an evaluator keeps: a
@@ -143,7 +144,8 @@ class Evaluator:
             S = sensor_matrix(self.model_ref, data, measured.sensors)
             shapes = compared_shapes(pm.freq_hz, normalise_shapes(pm.shapes))  # a measured group as one subspace
             self.poses[pose.name] = PoseWork(pose.name, data, S, pm.freq_hz, shapes,
-                                             modes_to_pair(pm.labels.max(), self.model_ref.n_dof), K0, M0)
+                                             modes_to_pair(pm.labels.max(), self.model_ref.n_dof), K0, M0,
+                                             pm.resolution)
 
     def model(self, x):
         """The model at parameter values ``x`` (kept for the last :data:`MODEL_CACHE` points asked for)."""
@@ -233,7 +235,8 @@ class Evaluator:
                 w, st = self.poses[name], states[name]
                 K = w.n_model
                 point.pairing[name] = pair_modes(w.freq, st.f[:K], w.shapes,
-                                                 st.A[:, :K] if w.shapes is not None else None)
+                                                 st.A[:, :K] if w.shapes is not None else None,
+                                                 resolution=w.resolution)
             out[name] = point.pairing[name]
         return out
 
@@ -399,7 +402,8 @@ class Evaluator:
     def _frequency_part(w, st, pr, idx, pos, dlam, dA, n_params) -> dict:
         """The part :meth:`_jacobian_part` keeps: frequency rows d(f/f_meas)/dz from ``dlam`` (p, m), and ``dA``."""
         df = dlam / (8 * np.pi**2 * np.maximum(st.f[idx], 1e-12))
-        freq = np.array([df[:, pos[k]] / w.freq[j] for j, k in enumerate(pr.index)])
+        index, counts = compared_frequencies(st.f, w.freq, pr)
+        freq = np.array([df[:, pos[k]] / w.freq[j] * counts[j] for j, k in enumerate(index)])
         freq.setflags(write=False)
         return {"freq": freq, "dA": dA, "pos": pos, "shapes": None, "n": n_params}
 

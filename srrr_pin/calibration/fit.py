@@ -87,11 +87,12 @@ class Fit:
 
 
 def noise_weights(ev: Evaluator, x, pairing, names, n_params, weights: Weights) -> Weights:
-    """Noise levels from the residuals at ``x``, the parameters' share of degrees of freedom taken off."""
+    """Noise levels from the residuals at ``x``, the parameters' share of degrees of freedom taken off; the
+    frequencies' never below ``weights.sigma_f_floor`` (the model's own mesh error)."""
     m = metrics(ev, x, pairing, names)
     n = m.n_f + m.n_s
     share_f = n_params * m.n_f / max(n, 1)
-    sigma_f = max(math.sqrt(m.sse_f / max(m.n_f - share_f, 1.0)), 1e-6)
+    sigma_f = max(math.sqrt(m.sse_f / max(m.n_f - share_f, 1.0)), weights.sigma_f_floor, 1e-6)
     sigma_s = weights.sigma_s
     if m.n_s:
         sigma_s = max(math.sqrt(m.sse_s / max(m.n_s - (n_params - share_f), 1.0)), 1e-6)
@@ -176,7 +177,8 @@ def fit_spec(ev: Evaluator, weights: Weights = START_WEIGHTS, names=None, x0=Non
     if weights.use_shapes and ev.measured.has_shapes and ev.spec.params:
         first = _fit_stage(ev, replace(weights, use_shapes=False), names, x0, max_outer, max_nfev, estimate_noise,
                            n_new)
-        return _fit_stage(ev, replace(first.weights, use_shapes=True), names, first.x, max_outer, max_nfev,
+        return _fit_stage(ev, replace(first.weights, use_shapes=True, sigma_f_floor=weights.sigma_f_floor), names,
+                          first.x, max_outer, max_nfev,
                           estimate_noise, n_new)
     return _fit_stage(ev, weights, names, x0, max_outer, max_nfev, estimate_noise, n_new)
 

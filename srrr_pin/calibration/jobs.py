@@ -3,7 +3,7 @@ that fits each combination once."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from threadpoolctl import threadpool_limits
@@ -13,18 +13,20 @@ from .base import NO_BASE, Base
 from .candidates import Spec
 from .cross_validation import cross_validate
 from .evaluator import Evaluator
-from .fit import Fit, fit_spec
+from .fit import START_WEIGHTS, Fit, fit_spec
 
 
 @dataclass(frozen=True)
 class Problem:
-    """What every fit of one calibration shares: the data, the nominal robot, the model size, the folds."""
+    """What every fit of one calibration shares: the data, the nominal robot, the model size, the folds, and the
+    least frequency noise a fit estimates (relative: the model's mesh error, :mod:`.discretization`)."""
 
     measured: object
     parameters: Parameters
     elements: int
     folds: list
     base: Base = NO_BASE
+    sigma_f_floor: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -40,7 +42,7 @@ def evaluate(problem: Problem, job: FitJob) -> Fit:
     with threadpool_limits(1):
         ev = Evaluator(problem.measured, job.spec, problem.parameters, problem.elements, x_ref=job.start,
                        base=problem.base)
-        fit = fit_spec(ev, n_new=0)
+        fit = fit_spec(ev, replace(START_WEIGHTS, sigma_f_floor=problem.sigma_f_floor), n_new=0)
         fit.cv = cross_validate(ev, fit, problem.folds)
         fit.cv_score = fit.cv.log_likelihood_score()
     return fit

@@ -58,12 +58,15 @@ def scatter_noise(fit: Fit, min_dof: int = 5) -> tuple:
     return sigma, dof
 
 
-def noise_levels(measured, selected: Fit, given_pct: float | None = None) -> dict:
+def noise_levels(measured, selected: Fit, given_pct: float | None = None, given_shape_pct: float | None = None,
+                 mesh: dict | None = None) -> dict:
     """The noise levels of a calibration, and the one the verdict judges against.
 
     The reference is the given noise level, else the one the data's repeated pairs show, else an
     estimate from the scatter of each mode's error over the poses (:func:`scatter_noise`), and
-    the verdict names which.
+    the verdict names which; with the calibration model's own mesh error (``mesh``:
+    :func:`~srrr_pin.calibration.discretization.mesh_error`) added in quadrature: no model
+    predicts better than its mesh.
 
     Returns
     -------
@@ -73,7 +76,12 @@ def noise_levels(measured, selected: Fit, given_pct: float | None = None) -> dic
         ``given_freq_pct``; ``scatter_freq_pct`` (or None); ``reference_freq_pct`` (None when
         no level can be had) and ``reference`` (``'given'``, ``'repeated pairs'``,
         ``'estimated'`` or ``'none'``); ``reference_dof``: the degrees of freedom of that level
-        (None where it is known: given); ``sources``: in words, where each value came from.
+        (None where it is known: given); ``given_shape_pct`` (% of each shape's largest entry, or
+        None) and ``shape_reference`` (``'given'``, ``'fit'`` or None without shapes): what the
+        measured shapes are judged against (:func:`~srrr_pin.calibration.pattern.residual_pattern`);
+        ``blends``: the measured modes compared as blends of close model modes (the data's
+        ``resolution``); ``mesh_freq_pct``: the model's mesh error (RMS, %; 0 without ``mesh``),
+        in the reference; ``sources``: in words, where each value came from.
     """
     noise = {"freq_pct": 100 * selected.sigma_f, "shape": selected.sigma_s if measured.has_shapes else None,
              "repeated_pairs_freq_pct": None, "given_freq_pct": given_pct}
@@ -101,5 +109,31 @@ def noise_levels(measured, selected: Fit, given_pct: float | None = None) -> dic
     else:
         noise["reference_freq_pct"], noise["reference"], noise["reference_dof"] = None, "none", None
         sources["reference_freq_pct"] = "none: no repeated pairs, too few poses per mode, none given"
+    mesh_pct = 0.0 if mesh is None else float(mesh["rms_pct"])
+    noise["mesh_freq_pct"] = mesh_pct
+    if mesh is not None:
+        sources["mesh_freq_pct"] = (f"the calibration model's mesh error: {mesh['elements']} elements per rod against "
+                                    f"{mesh['fine_elements']} at the base model (RMS {mesh_pct:.2g} %, largest "
+                                    f"{mesh['max_pct']:.2g} %); the least frequency noise a fit estimates, and added "
+                                    "in quadrature to the reference (--elements lowers it)")
+    if noise["reference_freq_pct"] is not None and mesh_pct > 0:
+        noise["data_reference_freq_pct"] = noise["reference_freq_pct"]
+        noise["reference_freq_pct"] = float(np.hypot(noise["reference_freq_pct"], mesh_pct))
+        sources["reference_freq_pct"] += f", with the model's mesh error ({mesh_pct:.2g} %) in quadrature"
+    noise["given_shape_pct"] = given_shape_pct
+    noise["shape_reference"] = None if not measured.has_shapes else "given" if given_shape_pct is not None else "fit"
+    if measured.has_shapes:
+        sources["shape_reference"] = (
+            f"given (--shape-noise {given_shape_pct:g} % of each shape's largest entry)" if given_shape_pct is not None
+            else "the selected fit's shape residual level (in-sample), the same for every mode")
+    blends = [{"pose": name, "mode": int(measured.modes[name].labels[j]),
+               "model_modes": [k + 1 for k in blend]}
+              for name, pr in selected.pairing.items() for j, blend in enumerate(pr.blends) if blend]
+    noise["blends"] = blends
+    if measured.has_resolution:
+        sources["blends"] = (f"the data's resolution (modes.csv column resolution: one reference cannot separate "
+                             f"modes closer than the half-power bandwidth): {len(blends)} measured mode(s) compared "
+                             "with the span of the close model modes inside it, and with the interval of their "
+                             "frequencies")
     noise["sources"] = sources
     return noise

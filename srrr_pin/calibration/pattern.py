@@ -18,7 +18,7 @@ SHAPE_OUTLIER_MAC = 0.9
 
 
 def residual_pattern(selected: Fit, measured, parameters, elements: int, screening=(), library=(),
-                     worst: int = 5, base=NO_BASE) -> dict:
+                     worst: int = 5, base=NO_BASE, shape_noise_pct: float | None = None) -> dict:
     """Where the selected model's residual lives: poses, modes and sensors, and the closest candidates.
 
     Returns
@@ -33,6 +33,10 @@ def residual_pattern(selected: Fit, measured, parameters, elements: int, screeni
         :data:`SHAPE_OUTLIER_MAC`): pose, label, MAC, p;
         ``closest``: the candidates the last screening predicted to remove most of what remained
         (name, family, fraction).
+
+    The shapes are judged against ``shape_noise_pct`` where it is given (% of each measured shape's
+    largest entry: per unit-norm component that times the shape's largest component), else against
+    the selected fit's shape noise, the same for every mode.
     """
     from scipy.stats import chi2
 
@@ -68,7 +72,9 @@ def residual_pattern(selected: Fit, measured, parameters, elements: int, screeni
             for members in sorted(units + list(sel.pairing[name].subspaces)):
                 sse = sum(float(shape_res[j] @ shape_res[j]) for j in members)
                 mac = 1.0 - sse / len(members)
-                p_value = float(chi2.sf(sse / sel.sigma_s**2, sum(dofs[j] for j in members)))
+                sigma = sel.sigma_s if shape_noise_pct is None else \
+                    shape_noise_pct / 100 * float(np.mean([np.nanmax(np.abs(w.shapes[j])) for j in members]))
+                p_value = float(chi2.sf(sse / sigma**2, sum(dofs[j] for j in members)))
                 if p_value < SHAPE_OUTLIER_P and mac < SHAPE_OUTLIER_MAC:
                     outliers.extend({"pose": name, "mode": int(measured.modes[name].labels[j]), "mac": mac,
                                      "p": p_value} for j in members)

@@ -27,6 +27,7 @@ from .data_checks import (
     recheck_unpaired,
     without_unpaired,
 )
+from .discretization import mesh_error
 from .jobs import Problem
 from .noise import noise_levels
 from .pattern import residual_pattern
@@ -43,7 +44,8 @@ CALIBRATION_ELEMENTS = 2
 
 def calibrate(measured, families=None, parameters: Parameters | None = None, elements: int = CALIBRATION_ELEMENTS,
               max_effects: int = MAX_EFFECTS, n_folds: int = 4, freq_noise_pct: float | None = None,
-              progress: bool = True, workers: int = 1, base=None, priors=None) -> CalibrationResult:
+              progress: bool = True, workers: int = 1, base=None, priors=None,
+              shape_noise_pct: float | None = None) -> CalibrationResult:
     """Find the effect (or smallest combination) that explains the measured residual.
 
     Parameters
@@ -62,6 +64,9 @@ def calibrate(measured, families=None, parameters: Parameters | None = None, ele
         Leave-poses-out cross-validation folds.
     freq_noise_pct : float, optional
         Known frequency noise (%), to judge whether the residual is explained.
+    shape_noise_pct : float, optional
+        Known shape noise (% of each shape's largest entry, per entry), to judge which measured
+        shapes lie beyond their noise (default: the selected fit's shape residual level).
     progress : bool
         Progress bars on stderr, one per batch of fits.
     workers : int
@@ -76,19 +81,22 @@ def calibrate(measured, families=None, parameters: Parameters | None = None, ele
         section, :func:`~srrr_pin.io.model_file.load_priors`).
     """
     t0 = time.perf_counter()
-    check_options(workers, elements, max_effects, n_folds, freq_noise_pct, base)
+    check_options(workers, elements, max_effects, n_folds, freq_noise_pct, base, shape_noise_pct=shape_noise_pct)
     parameters, base = check_arguments(measured, n_folds, parameters, base, families)
     library = library_for(measured, families, base, priors)
     nominal_modes = nominal_states(measured, parameters, elements, base)
     check_same_robot(measured, nominal_modes)
     unpaired = find_unpaired(measured, parameters, elements, nominal=nominal_modes, base=base)
     paired = without_unpaired(measured, unpaired)
-    problem = Problem(paired, parameters, elements, cv_folds([p.name for p in paired.poses], n_folds), base)
+    mesh = mesh_error(paired, parameters, elements, base)
+    problem = Problem(paired, parameters, elements, cv_folds([p.name for p in paired.poses], n_folds), base,
+                      sigma_f_floor=mesh["rms_pct"] / 100)
     with threadpool_limits(1):  # small dense problems: one BLAS thread is fastest
         with Runner(workers) as runner:
             nominal, selected, fits, screening, located = search(problem, library, max_effects, runner, progress)
-        noise = noise_levels(paired, selected, freq_noise_pct)
-        pattern = residual_pattern(selected, paired, parameters, elements, screening, library, base=base)
+        noise = noise_levels(paired, selected, freq_noise_pct, shape_noise_pct, mesh)
+        pattern = residual_pattern(selected, paired, parameters, elements, screening, library, base=base,
+                                   shape_noise_pct=shape_noise_pct)
         if unpaired and selected.spec.candidates:
             recheck_unpaired(unpaired, measured, selected, parameters, elements, base)
     rivals = find_rivals(selected, fits, noise, paired)

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..core.modal import margin_for
-from ..correlation.pairing import group_bases, mask_classes
+from ..correlation.pairing import compared_frequencies, group_bases, mask_classes
 
 
 @dataclass(frozen=True)
@@ -27,11 +27,15 @@ class Weights:
         Noise of one component of a unit-norm measured shape.
     use_shapes : bool
         Whether residuals include the shapes (off in the frequency-only first stage of a fit).
+    sigma_f_floor : float
+        The least relative frequency noise a fit estimates: the calibration model's own mesh
+        error (:mod:`~srrr_pin.calibration.discretization`), which no effect is to absorb.
     """
 
     sigma_f: float = 0.01
     sigma_s: float = 0.03
     use_shapes: bool = True
+    sigma_f_floor: float = 0.0
 
 
 def pose_residual(freq, shapes, f_model, A_model, pairing):
@@ -53,7 +57,7 @@ def pose_residual(freq, shapes, f_model, A_model, pairing):
     Returns
     -------
     freq_rel : ndarray, shape (m,)
-        f_model / f_measured - 1 of the paired modes.
+        f_model / f_measured - 1 of the paired modes (a blend: :func:`compared_frequencies`).
     shape_res : list of ndarray or None
         Per measured mode the part of its shape outside the paired model (sub)space
         (None where the mode has no shape); ``|r|^2 = 1 - MAC``.
@@ -61,7 +65,8 @@ def pose_residual(freq, shapes, f_model, A_model, pairing):
         1 - |r|^2 (NaN where no shape); the members of a measured group compared as one subspace
         (``pairing.subspaces``) each get the group's mean, which does not depend on the basis.
     """
-    fr = f_model[list(pairing.index)] / freq - 1.0
+    index, counts = compared_frequencies(f_model, freq, pairing)
+    fr = np.where(counts, f_model[index] / freq - 1.0, 0.0)
     if shapes is None:
         return fr, [], None
     shape_res, macs = [], np.full(len(freq), np.nan)

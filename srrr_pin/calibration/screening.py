@@ -107,7 +107,8 @@ def screen_chunk(measured, current, library, parameters, families, base_model=NO
                 lam, Phi = solve_eigen(K, M, w.n_model, "dense")
                 f = frequencies_hz(lam)
                 A = w.S @ Phi if w.shapes is not None else None
-                fr, shape_res, _ = pose_residual(w.freq, w.shapes, f, A, pair_modes(w.freq, f, w.shapes, A))
+                pairing = pair_modes(w.freq, f, w.shapes, A, resolution=w.resolution)
+                fr, shape_res, _ = pose_residual(w.freq, w.shapes, f, A, pairing)
                 total += float(np.sum(fr**2)) / sigma_f**2
                 for r in shape_res:
                     if r is not None:

@@ -313,16 +313,24 @@ class Pairing:
         model mode (empty: the same as ``groups``).
     subspaces : tuple of tuples
         The measured groups compared as one subspace (measured indices).
+    blends : tuple of tuples
+        Per measured mode, the model modes it may be a blend of: those within its ``resolution``
+        that no other measured mode is paired with, when they are more than its own model group
+        (empty: not a blend; an empty tuple throughout: no blend).  Its shape is compared with
+        their span (``groups``); its frequency with the interval they span
+        (:func:`compared_frequencies`).
     """
 
     index: tuple
     groups: tuple
     repeated: tuple = ()
     subspaces: tuple = ()
+    blends: tuple = ()
 
 
 def pair_modes(meas_freq, model_freq, meas_shapes=None, model_shapes=None,
-               tolerance: float = GROUP_TOLERANCE, measured_tolerance: float = MEASURED_GROUP_TOLERANCE) -> Pairing:
+               tolerance: float = GROUP_TOLERANCE, measured_tolerance: float = MEASURED_GROUP_TOLERANCE,
+               resolution=None) -> Pairing:
     """Pair measured modes of one pose with model modes.
 
     Parameters
@@ -341,6 +349,11 @@ def pair_modes(meas_freq, model_freq, meas_shapes=None, model_shapes=None,
     measured_tolerance : float
         Of the measured groups (:func:`measured_groups`): what is paired, and what the result
         compares, does not depend on the basis of a measured group's shapes.
+    resolution : array_like, shape (m,), optional
+        Per measured mode the relative half-width within which the test could not separate two
+        modes (NaN or 0: resolved; :attr:`~srrr_pin.io.measured.PoseModes.resolution`).  A
+        measured mode with model modes of more than its own group inside that width, and no
+        other measured mode paired with them, is a blend of them (``Pairing.blends``).
 
     Returns
     -------
@@ -387,7 +400,67 @@ def pair_modes(meas_freq, model_freq, meas_shapes=None, model_shapes=None,
             union = tuple(sorted({k for j in members for k in repeated[j]}))
             for j in members:
                 compared[j] = union
-    return Pairing(tuple(int(k) for k in index), tuple(compared), repeated, subspaces)
+    blends = blended_modes(fm, fk, index, repeated, resolution)
+    if blends:
+        compared = [tuple(sorted(set(c) | set(b))) for c, b in zip(compared, blends)]
+    return Pairing(tuple(int(k) for k in index), tuple(compared), repeated, subspaces, blends)
+
+
+def blended_modes(meas_freq, model_freq, index, repeated, resolution) -> tuple:
+    """Per measured mode, the model modes it may be a blend of (:attr:`Pairing.blends`); ``()`` when none is.
+
+    The model modes within ``resolution[j]`` of measured frequency j (relative) that no other measured
+    mode is paired with (with their repeated groups), when they hold more than j's own model group.
+    """
+    if resolution is None:
+        return ()
+    width = np.nan_to_num(np.asarray(resolution, dtype=float), nan=0.0)
+    if not np.any(width > 0):
+        return ()
+    fm, fk = np.asarray(meas_freq, dtype=float), np.asarray(model_freq, dtype=float)
+    blends, any_blend = [], False
+    for j in range(fm.size):
+        if width[j] <= 0:
+            blends.append(())
+            continue
+        taken = {k for i, g in enumerate(repeated) if i != j for k in g}
+        near = np.flatnonzero(np.abs(fk / fm[j] - 1.0) <= width[j])
+        window = tuple(sorted(({int(k) for k in near} - taken) | set(repeated[j])))
+        blend = window if len(window) > len(repeated[j]) else ()
+        any_blend = any_blend or bool(blend)
+        blends.append(blend)
+    return tuple(blends) if any_blend else ()
+
+
+def compared_frequencies(model_freq, meas_freq, pairing: Pairing) -> tuple:
+    """Which model frequency each measured frequency is compared with, and whether it counts.
+
+    A resolved mode: its paired model mode.  A blend (``pairing.blends``): its frequency lies
+    between those of the modes it blends, weighted by how each was excited, which the data do
+    not tell; so it is at no error anywhere within their interval, and outside it is compared
+    with the nearer end.
+
+    Returns
+    -------
+    index : ndarray of int, shape (m,)
+        Model mode of each measured frequency.
+    counts : ndarray of bool, shape (m,)
+        False for a blend whose frequency lies inside its interval (no residual, no derivative).
+    """
+    index = np.array(pairing.index, dtype=int)
+    counts = np.ones(index.size, dtype=bool)
+    for j, blend in enumerate(pairing.blends):
+        if not blend:
+            continue
+        f = np.asarray(model_freq, dtype=float)[list(blend)]
+        lo, hi = int(np.argmin(f)), int(np.argmax(f))
+        if meas_freq[j] < f[lo]:
+            index[j] = blend[lo]
+        elif meas_freq[j] > f[hi]:
+            index[j] = blend[hi]
+        else:
+            counts[j] = False
+    return index, counts
 
 
 def unpaired_modes(meas_shapes, model_shapes, model_freq, mac_min: float = UNPAIRED_MAC,

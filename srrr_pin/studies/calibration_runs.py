@@ -31,7 +31,7 @@ class CalibrationRun:
 def calibrate_folder(data_dir, out, families=None, elements: int | None = None, max_effects: int | None = None,
                      folds: int = 4, freq_noise: float | None = None, workers: int | None = None, base=None,
                      band=None, leave_out_nodes=None, identification_pictures: bool = True,
-                     progress: bool = True) -> CalibrationRun:
+                     progress: bool = True, shape_noise: float | None = None) -> CalibrationRun:
     """Calibrate on the data folder ``data_dir`` (:func:`srrr_pin.calibration.calibrate`), the results written
     to the folder ``out`` whole or not at all.
 
@@ -41,8 +41,9 @@ def calibrate_folder(data_dir, out, families=None, elements: int | None = None, 
 
     Parameters
     ----------
-    families, elements, max_effects, folds, freq_noise, workers
-        As :func:`srrr_pin.calibration.calibrate` (``n_folds``, ``freq_noise_pct``); ``elements`` default
+    families, elements, max_effects, folds, freq_noise, shape_noise, workers
+        As :func:`srrr_pin.calibration.calibrate` (``n_folds``, ``freq_noise_pct``, ``shape_noise_pct``);
+        ``elements`` default
         ``CALIBRATION_ELEMENTS``, ``max_effects`` ``MAX_EFFECTS``, ``workers`` up to 2.
     base : str or Path, optional
         The base model file (``--model``): its parameters, effects and arm are held in every model; its
@@ -53,7 +54,8 @@ def calibrate_folder(data_dir, out, families=None, elements: int | None = None, 
     Raises
     ------
     SrrrPinError
-        ``workers``, ``elements`` or ``max_effects`` below 1, ``folds`` below 2, ``freq_noise`` not positive;
+        ``workers``, ``elements`` or ``max_effects`` below 1, ``folds`` below 2, ``freq_noise`` not positive,
+        ``shape_noise`` not in (0, 100);
         FRF-folder options for a CSV folder; ``out`` that cannot take the result; a base model with joint
         dampers; fewer than two poses; the errors of the readers, the identification and the calibration.
     """
@@ -67,7 +69,8 @@ def calibrate_folder(data_dir, out, families=None, elements: int | None = None, 
     workers = workers if workers is not None else min(2, os.cpu_count() or 1)
     elements = CALIBRATION_ELEMENTS if elements is None else elements
     max_effects = MAX_EFFECTS if max_effects is None else max_effects
-    check_options(workers, elements, max_effects, folds, freq_noise)  # calibrate's own, before any work
+    check_options(workers, elements, max_effects, folds, freq_noise,  # calibrate's own, before any work
+                  shape_noise_pct=shape_noise)
     from_frf = is_frf_folder(data_dir)
     if not from_frf and (band is not None or leave_out_nodes is not None or not identification_pictures):
         raise SrrrPinError(f"{data_dir}: --band, --leave-out-nodes and --no-identification-pictures are for an "
@@ -88,7 +91,7 @@ def calibrate_folder(data_dir, out, families=None, elements: int | None = None, 
                                "more")
         return calibrate(measured, families=families, elements=elements, max_effects=max_effects,
                          n_folds=folds, freq_noise_pct=freq_noise, progress=progress, workers=workers,
-                         base=base_model, priors=priors)
+                         base=base_model, priors=priors, shape_noise_pct=shape_noise)
 
     if from_frf:  # identify into OUT/identification/, then calibrate on what was written, all in one output
         from ..calibration.report import write_outputs_into

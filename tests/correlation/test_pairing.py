@@ -364,3 +364,52 @@ def test_unpaired_modes_judge_a_measured_group_as_one_subspace():
     assert unpaired_modes(psi, A, FK_SPLIT, mac_min=0.6) == [(0, pytest.approx(0.5)), (1, pytest.approx(0.5))]
     # ... as a subspace the plane is the model's
     assert unpaired_modes(psi, A, FK_SPLIT, mac_min=0.6, meas_freq=meas_f) == []
+
+
+# --- blends: one measured mode for two model modes closer than the test's resolution -------------------
+BLEND_F = np.array([41.2, 55.0, 55.3, 71.3])  # 55.0 and 55.3: 0.55 % apart, no repeated group
+
+
+def _blend_case(meas_freq, weights=(0.8, 0.6)):
+    from srrr_pin.calibration.residuals import pose_residual
+
+    A = orthonormal(30, 4)
+    shapes = np.vstack([A[:, 0], weights[0] * A[:, 1] + weights[1] * A[:, 2], A[:, 3]])
+    shapes /= np.linalg.norm(shapes, axis=1, keepdims=True)
+    freq = np.array([41.2, meas_freq, 71.3])
+    resolved = pair_modes(freq, BLEND_F, shapes, A)
+    blended = pair_modes(freq, BLEND_F, shapes, A, resolution=[0.012, 0.012, 0.012])
+    return (pose_residual(freq, shapes, BLEND_F, A, resolved), pose_residual(freq, shapes, BLEND_F, A, blended),
+            resolved, blended)
+
+
+def test_a_blend_is_compared_with_the_span_and_the_interval_of_the_modes_it_blends():
+    """A hammer test with one reference gives one mode for two closer than their half-power bandwidth:
+    its shape lies in their plane, its frequency between theirs.  Resolved, that is a 0.64 MAC and a
+    frequency error; as a blend, no residual at all."""
+    (fr0, res0, mac0), (fr1, res1, mac1), resolved, blended = _blend_case(55.12)
+    assert resolved.blends == () and resolved.groups[1] in ((1,), (2,))
+    assert mac0[1] == pytest.approx(0.64, abs=1e-9) or mac0[1] == pytest.approx(0.36, abs=1e-9)
+    assert blended.blends == ((), (1, 2), ()) and blended.groups[1] == (1, 2)
+    assert mac1[1] == pytest.approx(1.0, abs=1e-12) and np.linalg.norm(res1[1]) < 1e-9
+    assert fr1[1] == 0.0 and abs(fr0[1]) > 1e-3
+    assert fr1[0] == fr0[0] and mac1[0] == pytest.approx(1.0)  # the resolved modes as before
+
+
+def test_a_blend_outside_its_interval_is_compared_with_the_nearer_end():
+    (_, _, _), (fr, _, _), _, blended = _blend_case(55.6)
+    assert blended.blends[1] == (1, 2)
+    assert fr[1] == pytest.approx(55.3 / 55.6 - 1.0, rel=1e-12)
+    (_, _, _), (fr, _, _), _, _ = _blend_case(54.8)
+    assert fr[1] == pytest.approx(55.0 / 54.8 - 1.0, rel=1e-12)
+
+
+def test_two_measured_modes_for_two_close_model_modes_are_no_blend():
+    A = orthonormal(31, 4)
+    freq = np.array([41.2, 55.0, 55.3, 71.3])
+    p = pair_modes(freq, BLEND_F, A.T.copy(), A, resolution=np.full(4, 0.012))
+    assert p.blends == ()  # (the two are a measured group, compared as one subspace: another rule)
+    assert p.groups == ((0,), (1, 2), (1, 2), (3,)) and p.subspaces == ((1, 2),)
+    # nor is a mode with no other model mode within its width, nor one with no resolution (NaN)
+    p = pair_modes(freq[[0, 3]], BLEND_F, A.T[[0, 3]].copy(), A, resolution=[0.012, np.nan])
+    assert p.blends == ()

@@ -74,3 +74,26 @@ def test_calibrate_identify_options_need_an_frf_folder(tmp_path, capsys):
     assert main(["calibrate", str(lab), "--out", str(tmp_path / "c"), "--band", "10", "220"]) == 2
     assert "FRF folder" in capsys.readouterr().err
     assert not (tmp_path / "c").exists()
+
+
+def test_the_bundled_hammer_test_is_explained_by_the_truths_families(tmp_path):
+    """Feet plus joint masses at B and C (the issue's truth), identified from the FRFs with one reference.
+    At P11, P12, P14 and P16 the truth's first two modes lie closer than their half-power bandwidth: EMA
+    gives one mode for both (a blend), which is compared with their span and interval.  Once a false
+    "not explained" (two blended shapes against one mode, MAC 0.655 and 0.706)."""
+    from srrr_pin.calibration import result_model
+    from srrr_pin.studies.calibration_runs import calibrate_folder, validate_model
+
+    run = calibrate_folder(TRAIN, tmp_path / "cal", workers=1, progress=False, identification_pictures=False)
+    result = run.result
+    assert sorted(c.name for c in result.selected.spec.candidates) == [
+        "foot_compliance (all limbs)", "joint_mass B (all limbs)", "joint_mass C (all limbs)"], result.message
+    assert result.verdict == "explained", result.message
+    blended = {(b["pose"], b["mode"]) for b in result.noise["blends"]}
+    assert {("P12", 1), ("P16", 1)} <= blended  # seen: 8 blends, P11/P12/P14/P16 mode 1 among them
+    assert result.noise["mesh_freq_pct"] > result.noise["data_reference_freq_pct"]  # seen: 0.032 % > 0.0056 %
+    assert not result.residual_pattern["shape_outliers"]
+    assert result.selected.cv.freq_rms_pct < 0.02  # seen: 0.0084 % (before the blends: 0.042 %)
+    heldout = validate_model(result_model(result), TRAIN.parent / "heldout" / "poses.csv",
+                             TRAIN.parent / "truth_heldout.csv")
+    assert heldout.rows["model"].freq_rms_pct < 0.015  # seen: 0.006 %, max 0.010 % (nominal 35.6 %)

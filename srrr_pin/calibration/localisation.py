@@ -32,6 +32,11 @@ SPAN_FITS = 8
 SPAN_SCAN = 9
 
 
+def whole_rod(cand: Candidate) -> bool:
+    """True for a ``rod_stiffness`` candidate over its whole rod (one whose span can be searched)."""
+    return cand.family == "rod_stiffness" and tuple(cand.template.span) == (0.0, 1.0)
+
+
 def span_candidates(cand: Candidate) -> list:
     """The span variants of a whole-rod ``rod_stiffness`` candidate, one rod of one limb or all."""
     out = []
@@ -71,7 +76,7 @@ def scan_span(problem, current: Fit, k: int, cand: Candidate):
         return best, best_x
 
 
-def localise(problem, current: Fit, runner, fit_jobs, accept_cv: float):
+def localise(problem, current: Fit, runner, fit_jobs, accept_cv: float, first: int = 0):
     """Replace every whole-rod ``rod_stiffness`` of ``current`` by its best span, where that predicts better.
 
     Parameters
@@ -83,6 +88,8 @@ def localise(problem, current: Fit, runner, fit_jobs, accept_cv: float):
         ``fit_jobs(jobs) -> fits`` (the selection's runner with its progress bar).
     accept_cv : float
         Margin of cross-validated score a span must gain over the whole rod.
+    first : int
+        Only the candidates from this position on are searched (those a step adds).
 
     Returns
     -------
@@ -95,7 +102,7 @@ def localise(problem, current: Fit, runner, fit_jobs, accept_cv: float):
     """
     fits, found = [], []
     for k, cand in enumerate(current.spec.candidates):
-        if cand.family != "rod_stiffness" or tuple(cand.template.span) != (0.0, 1.0):
+        if k < first or not whole_rod(cand):
             continue
         spans = span_candidates(cand)
         scans = runner.call(scan_span, [(problem, current, k, c) for c in spans])

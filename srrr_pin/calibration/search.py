@@ -9,7 +9,9 @@ taken only when its gain is clear *and significant*: the paired per-mode differe
 of the cross-validated loss must pass a signed-rank test at :data:`SIGNIFICANCE`, so
 that a gain carried by one or two modes, which noise or round-off can give or take,
 never decides (:func:`paired_gain`); and of the fits as good as the best, the one with
-the fewest effects is taken (:func:`simplest_as_good`).
+the fewest effects is taken (:func:`simplest_as_good`).  The span of a whole-rod stiffness
+loss that the step's choice does not beat is searched within the step (:func:`span_rivals`),
+so that the span competes with the step's other fits.
 """
 
 from __future__ import annotations
@@ -23,7 +25,7 @@ from scipy.stats import norm, wilcoxon
 from .candidates import Spec, conflicts, family_blocks
 from .fit import Fit
 from .jobs import FitJob, Fitter, Problem, evaluate
-from .localisation import localise
+from .localisation import localise, whole_rod
 from .screening import screen
 
 #: Forward-selection acceptance: improvement of the cross-validated score and of BIC.
@@ -46,6 +48,8 @@ SWAP_SOURCES = 2
 FAMILY_PAIRS = 4
 #: Largest number of effect records combined (a family block counts each of its records).
 MAX_EFFECTS = 6
+#: Whole-rod fits of a step whose span is searched within the step, at most (:func:`span_rivals`).
+SPAN_RIVALS = 2
 
 
 def paired_gain(simpler: Fit, richer: Fit) -> float:
@@ -257,11 +261,14 @@ def search(problem: Problem, library, max_effects: int, runner, progress: bool =
     for step in range(1, max_effects + 1):
         if len(current.spec.candidates) >= max_effects:
             break
-        taken, scores = forward_step(library, current, step, max_effects, fitter)
+        taken, scores, spans = forward_step(library, current, step, max_effects, fitter)
         screening.append(scores)
         if taken is None:
             break
         current = taken
+        if current.spec.candidates in spans:  # its rod's span was searched within the step
+            located.extend(spans[current.spec.candidates])
+            continue
         # a whole-rod stiffness factor may stand for a local defect: search its span before going on
         current, _, found = localise(problem, current, runner,
                                      lambda jobs, s=step: fitter(jobs, s, f"step {s}: spans"), ACCEPT_CV)
@@ -346,8 +353,39 @@ def refine(current: Fit, library, fitter: Fitter, max_effects: int) -> Fit:
     return current
 
 
+def span_rivals(fits, best: Fit, current: Fit, fitter: Fitter, step) -> dict:
+    """The spans of the step's whole-rod stiffness losses that its choice does not beat significantly.
+
+    A loss over part of one rod is fitted by that whole rod's factor only in part, and a simpler proxy
+    on the same limb (its foot's spring) may then fit as well as the whole rod, and be taken before the
+    rod's span is ever searched (a loss at mid-span of one CD rod: the foot of that limb, 0.41 %
+    cross-validated, where the span predicts 0.34 %).  So the span of every whole rod that a step adds is
+    searched within the step (:func:`~srrr_pin.calibration.localisation.localise`) where its fit is
+    the step's choice or one that the choice does not beat significantly (:func:`significantly_better`),
+    the :data:`SPAN_RIVALS` best of them, and the spans compete with the step's other fits.
+
+    Returns
+    -------
+    dict
+        The fit localise gives back (its best span where that predicts clearly better, else the whole
+        rod), by ``spec.candidates`` -> the localisation's entries.
+    """
+    n_cur = len(current.spec.candidates)
+    rods = [f for f in fits if f.spec.candidates[:n_cur] == current.spec.candidates
+            and any(whole_rod(c) for c in f.spec.candidates[n_cur:])
+            and (f is best or not significantly_better(best, f))]
+    out = {}
+    for fit in sorted(rods, key=lambda f: (f.cv_score, f.spec.name))[:SPAN_RIVALS]:
+        located, _, found = localise(fitter.problem, fit, fitter.runner,
+                                     lambda jobs: fitter(jobs, step, f"step {step}: spans"), ACCEPT_CV, first=n_cur)
+        if not located.implausible:
+            out[located.spec.candidates] = (located, found)
+    return out
+
+
 def forward_step(library, current: Fit, step: int, max_effects: int, fitter: Fitter):
-    """One forward step: (the fit taken or None, the screening scores)."""
+    """One forward step: (the fit taken or None, the screening scores, the spans searched in the step:
+    ``spec.candidates`` -> localisation entries, :func:`span_rivals`)."""
     problem = fitter.problem
     n_cur = len(current.spec.candidates)
     scores, starts = screen(problem.measured, current, library, problem.parameters, fitter.runner, problem.base)
@@ -355,7 +393,7 @@ def forward_step(library, current: Fit, step: int, max_effects: int, fitter: Fit
     if step > 1:  # the first step fits every family; later ones only what could matter
         chosen = [c for c in chosen if scores[c.name] >= SCREEN_MIN]
     if not chosen:
-        return None, scores
+        return None, scores, {}
     # whole families at once, from their start values (see family_blocks)
     blocks = [b for b in family_blocks(library, current.spec) if n_cur + len(b) <= max_effects]
     jobs = [FitJob(current.spec.plus(c), np.concatenate([current.x, starts[c.name]])) for c in chosen]
@@ -366,9 +404,13 @@ def forward_step(library, current: Fit, step: int, max_effects: int, fitter: Fit
         step_fits += fitter(swap_jobs(chosen, scores, starts, current), step, f"step {step}: swaps")
     plausible = [f for f in step_fits if not f.implausible]  # a proxy at an implausible value never explains
     if not plausible:
-        return None, scores
+        return None, scores, {}
     best = simplest_as_good(plausible)
-    return (best if significantly_better(best, current) else None), scores
+    spans = span_rivals(plausible, best, current, fitter, step)
+    if spans:
+        best = simplest_as_good(plausible + [f for f, _ in spans.values() if not any(f is g for g in plausible)])
+    found = {key: entries for key, (_, entries) in spans.items()}
+    return (best if significantly_better(best, current) else None), scores, found
 
 
 def backward(current: Fit, fitter: Fitter) -> Fit:

@@ -1,0 +1,65 @@
+"""Blind cases of two effects, or of one effect that a simpler proxy could stand for (issue 27).
+
+The truths are made by the independent OpenSees model and not told to the calibration.  Each case
+checks that every effect of the truth comes back (no proxy), its values within what the noise
+allows, the verdict, and the error at poses the calibration never saw.
+"""
+
+import numpy as np
+import pytest
+from test_calibration import TRAIN, _heldout_error
+
+from srrr_pin import FootCompliance, Payload, RodStiffness, build_model
+from srrr_pin.calibration import calibrate, result_model, selected_effects_json
+from srrr_pin.references.synthetic import synthesize
+
+
+def _found(result) -> dict:
+    out = {}
+    for eff in selected_effects_json(result.selected):
+        out[(eff["family"], eff.get("joint"))] = eff
+    return out
+
+
+def _run(effects, seed, elements_per_rod=4, **options):
+    truth = build_model(effects=effects, elements_per_rod=elements_per_rod)
+    data = synthesize(truth, TRAIN, seed=seed, source="opensees", **options)
+    return truth, data, calibrate(data, progress=False, workers=1)
+
+
+def test_springy_feet_and_a_payload_at_half_a_percent_noise():
+    """Feet (k_n 1.5e7, k_t 4.0e6) and a 3 kg payload off centre, 0.5 % frequency noise.  Once answered
+    with the feet plus a rod factor on every BC rod (2.31 % cross-validated, "not explained"): the payload
+    alone explains little, and its screen fell below the step's threshold once the feet had taken the
+    residual."""
+    truth, _, result = _run((FootCompliance(1.5e7, 4.0e6), Payload(3.0, (0.08, -0.05, 0.10))), seed=5,
+                            freq_noise=0.005)
+    assert [c.name for c in result.selected.spec.candidates] == ["foot_compliance (all limbs)", "payload"], \
+        result.message
+    found = _found(result)
+    feet = found[("foot_compliance", None)]
+    assert feet["limb"] == "all"
+    assert feet["k_n"] == pytest.approx(1.5e7, rel=0.05)  # seen: 1.513e7
+    assert feet["k_t"] == pytest.approx(4.0e6, rel=0.05)  # seen: 4.029e6
+    payload = found[("payload", None)]
+    assert payload["m"] == pytest.approx(3.0, rel=0.03)  # seen: 2.986
+    assert np.allclose(payload["offset"], (0.08, -0.05, 0.10), atol=0.01)  # seen: (0.084, -0.048, 0.099)
+    assert result.verdict == "explained", result.message  # seen: 0.573 % cross-validated, noise 0.498 %
+    assert _heldout_error(result_model(result), truth) < 0.3  # seen: 0.143 %
+
+
+def test_a_stiffness_loss_at_mid_span_of_one_cd_rod_is_a_rod_span_not_a_foot():
+    """EI x 0.3 over [0.4, 0.6] of limb 3's CD.  Once answered with a spring at limb 3's foot (k_t only,
+    k_n at its bound), "explained" and then "ambiguous" beside the whole rod (0.41 % cross-validated):
+    the foot fitted better than the whole rod, and the rod's span was searched only after a whole rod
+    had been taken.  Restricted to rod_stiffness the span predicts the left-out poses at 0.34 %."""
+    truth, _, result = _run((RodStiffness("CD", 0.3, limb=3, span=(0.4, 0.6)),), seed=5, elements_per_rod=10)
+    cands = result.selected.spec.candidates
+    assert result.selected.spec.families == ["rod_stiffness"] and len(cands) == 1, result.message
+    rod = cands[0].template
+    assert (rod.rod, rod.limb) == ("CD", 3)  # the right rod on the right limb, no foot
+    assert rod.span[0] == pytest.approx(0.4, abs=0.1) and rod.span[1] == pytest.approx(0.6, abs=0.1)  # seen: [0.4, 0.6]
+    factor = selected_effects_json(result.selected)[0]["factor"]
+    assert factor == pytest.approx(0.3, abs=0.1)  # seen: 0.301 (the span [0.4, 0.7] gives 0.352)
+    assert result.verdict == "explained", result.message  # seen: 0.339 % cross-validated, noise 0.337 %
+    assert _heldout_error(result_model(result), truth) < 0.1  # seen: 0.029 % (the foot: 0.326 %)

@@ -4,9 +4,9 @@ The calibration fits a coarse model (:data:`~srrr_pin.calibration.pipeline.CALIB
 elements per rod) for speed.  Its frequencies lie off the converged ones by a few hundredths of a
 percent, more for the higher modes (RMS 0.028 % over the modes the example lab measures, 0.032 %
 over the bundled hammer test's): a tenth of a lab's frequency noise (0.3 %), but several times
-that of frequencies identified from clean FRFs (0.006 % on the hammer test).  There the model cannot tell a small effect from its own mesh: a fit would take
-an effect (a rotary inertia, a global factor) that absorbs the mesh's error, and a verdict
-would call the mesh a missing effect.
+that of frequencies identified from clean FRFs (0.006 % on the hammer test).  There the model
+cannot tell a small effect from its own mesh: a fit would take an effect (a rotary inertia, a
+global factor) that absorbs the mesh's error, and a verdict would call the mesh a missing effect.
 
 The error is not removed: a correction measured at one robot does not carry to another (a
 ratio per mode measured at the nominal robot made the error of the bundled hammer test's

@@ -2,8 +2,6 @@
 
 from pathlib import Path
 
-import pytest
-
 from srrr_pin.calibration.base import NO_BASE
 from srrr_pin.calibration.discretization import FINE_ELEMENTS, mesh_error
 from srrr_pin.core.parameters import Parameters

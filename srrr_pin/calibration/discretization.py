@@ -38,7 +38,8 @@ def pose_frequencies(model, pose, n_modes: int) -> np.ndarray:
     return frequencies_hz(np.clip(lam, 0.0, None))
 
 
-def mesh_error(measured, parameters, elements: int, base, fine: int = FINE_ELEMENTS) -> dict:
+def mesh_error(measured, parameters, elements: int, base, fine: int = FINE_ELEMENTS,
+               coarse: dict | None = None) -> dict:
     """How far the base model's frequencies at ``elements`` per rod lie from those at ``fine``.
 
     Over every measured pose, the lowest modes up to the highest measured label there.
@@ -53,6 +54,9 @@ def mesh_error(measured, parameters, elements: int, base, fine: int = FINE_ELEME
         The base model (:class:`~srrr_pin.calibration.base.Base`).
     fine : int
         The reference mesh.
+    coarse : dict, optional
+        pose name -> the base model's frequencies (Hz, ascending) at ``elements``, where already solved
+        (the calibration's nominal states); solved here otherwise.
 
     Returns
     -------
@@ -63,12 +67,14 @@ def mesh_error(measured, parameters, elements: int, base, fine: int = FINE_ELEME
     out = {"elements": int(elements), "fine_elements": int(fine), "rms_pct": 0.0, "max_pct": 0.0}
     if elements >= fine:
         return out
-    coarse_model, fine_model = base.build(parameters, (), elements), base.build(parameters, (), fine)
+    fine_model = base.build(parameters, (), fine)
+    coarse_model = base.build(parameters, (), elements) if coarse is None else None
     errors = []
     with threadpool_limits(1):
         for pose in measured.poses:
             k = int(measured.modes[pose.name].labels.max())
-            errors.append(pose_frequencies(coarse_model, pose, k) / pose_frequencies(fine_model, pose, k) - 1.0)
+            f = pose_frequencies(coarse_model, pose, k) if coarse is None else np.asarray(coarse[pose.name])[:k]
+            errors.append(f / pose_frequencies(fine_model, pose, k) - 1.0)
     e = np.concatenate(errors)
     out["rms_pct"], out["max_pct"] = float(100 * np.sqrt(np.mean(e**2))), float(100 * np.max(np.abs(e)))
     return out

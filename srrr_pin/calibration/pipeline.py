@@ -88,7 +88,7 @@ def calibrate(measured, families=None, parameters: Parameters | None = None, ele
     check_same_robot(measured, nominal_modes)
     unpaired = find_unpaired(measured, parameters, elements, nominal=nominal_modes, base=base)
     paired = without_unpaired(measured, unpaired)
-    mesh = mesh_error(paired, parameters, elements, base)
+    mesh = mesh_error(paired, parameters, elements, base, coarse={n: st.f for n, st in nominal_modes[1].items()})
     problem = Problem(paired, parameters, elements, cv_folds([p.name for p in paired.poses], n_folds), base,
                       sigma_f_floor=mesh["rms_pct"] / 100)
     with threadpool_limits(1):  # small dense problems: one BLAS thread is fastest

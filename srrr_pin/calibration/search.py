@@ -22,6 +22,7 @@ from itertools import combinations
 import numpy as np
 from scipy.stats import norm, wilcoxon
 
+from ..core.parameters import ROD_NAMES
 from .candidates import Spec, conflicts, family_blocks
 from .fit import Fit
 from .jobs import FitJob, Fitter, Problem, evaluate
@@ -364,6 +365,13 @@ def span_rivals(fits, best: Fit, current: Fit, fitter: Fitter, step) -> dict:
     the step's choice or one that the choice does not beat significantly (:func:`significantly_better`),
     the :data:`SPAN_RIVALS` best of them, and the spans compete with the step's other fits.
 
+    Only a fit that would itself be a step (significantly better than ``current``) has its span
+    searched, and not a fit that adds the block of all three rods: a local defect sits on one rod or
+    two (the loss at B's end of a BC rod: BC and AB of that limb), while the block (beside a payload,
+    say) stands for a global stiffness, whose three spans would cost three searches of 33 spans each
+    (two such pairs were 80 % of a calibration's time on synthetic data of joint springs and masses).
+    A whole rod that a step takes is localised after the step all the same.
+
     Returns
     -------
     dict
@@ -372,8 +380,8 @@ def span_rivals(fits, best: Fit, current: Fit, fitter: Fitter, step) -> dict:
     """
     n_cur = len(current.spec.candidates)
     rods = [f for f in fits if f.spec.candidates[:n_cur] == current.spec.candidates
-            and any(whole_rod(c) for c in f.spec.candidates[n_cur:])
-            and (f is best or not significantly_better(best, f))]
+            and 0 < sum(whole_rod(c) for c in f.spec.candidates[n_cur:]) < len(ROD_NAMES)
+            and significantly_better(f, current) and (f is best or not significantly_better(best, f))]
     out = {}
     for fit in sorted(rods, key=lambda f: (f.cv_score, f.spec.name))[:SPAN_RIVALS]:
         located, _, found = localise(fitter.problem, fit, fitter.runner,

@@ -31,3 +31,41 @@ def test_the_arm_s_one_factor_refines_into_its_six_joints_stiffnesses():
     jm = {c.name: c for c in candidate_library(["joint_mass"])}
     start = local_start(jm["joint_mass C (all limbs)"], [0.4, 2e-4], jm["joint_mass C (limb 3)"])
     assert start == [0.4, 2e-4]
+
+
+def test_the_spans_searched_within_a_step_are_those_of_one_or_two_rods_that_would_be_a_step(monkeypatch):
+    """A span is searched for a fit that adds one rod or two, beats the current fit and is not beaten by
+    the step's choice; never for the block of all three rods (it stands for a global stiffness)."""
+    import srrr_pin.calibration.search as search
+    from srrr_pin.calibration.candidates import Spec
+
+    by_name = {c.name: c for c in candidate_library()}
+
+    def fit(*names, cv):
+        return SimpleNamespace(spec=Spec(tuple(by_name[n] for n in names)), cv_score=cv, implausible=[])
+
+    current = fit(cv=0.0)
+    one_rod = fit("rod_stiffness limb 2 BC", cv=-90.0)
+    two_rods = fit("rod_stiffness limb 2 BC", "rod_stiffness limb 2 AB", cv=-100.0)
+    block = fit("payload", "rod_stiffness AB (all limbs)", "rod_stiffness BC (all limbs)",
+                "rod_stiffness CD (all limbs)", cv=-99.0)
+    weak_rod = fit("rod_stiffness limb 1 CD", cv=-5.0)  # no step of its own
+    beaten_rod = fit("rod_stiffness limb 3 CD", cv=-20.0)  # the choice beats it
+    feet = fit("foot_compliance (all limbs)", cv=-95.0)
+
+    def better(a, b):  # by 10 in score, as significantly_better's margin
+        return a.cv_score < b.cv_score - 10.0
+
+    searched = []
+
+    def localise(problem, f, runner, fit_jobs, accept_cv, first=0):
+        searched.append(f.spec.name)
+        return f, [], [{"candidate": f.spec.name}]
+
+    monkeypatch.setattr(search, "significantly_better", better)
+    monkeypatch.setattr(search, "localise", localise)
+    fitter = SimpleNamespace(problem=None, runner=None)
+    fits = [one_rod, two_rods, block, weak_rod, beaten_rod, feet]
+    out = search.span_rivals(fits, two_rods, current, fitter, 1)
+    assert searched == [two_rods.spec.name, one_rod.spec.name]  # the best first, at most SPAN_RIVALS
+    assert set(out) == {two_rods.spec.candidates, one_rod.spec.candidates}

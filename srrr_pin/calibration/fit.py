@@ -75,15 +75,14 @@ class Fit:
     def effects(self):
         return self.spec.effects(self.x)
 
+    def values_of(self, indices) -> np.ndarray:
+        """The fitted values of the candidates at positions ``indices``, in that order (physical)."""
+        ends = np.cumsum([0] + [len(c.params) for c in self.spec.candidates])
+        return np.concatenate([self.x[ends[i]:ends[i + 1]] for i in indices] + [np.zeros(0)])
+
     def values_without(self, k: int) -> np.ndarray:
         """The fitted values of every candidate but the k-th."""
-        x, i = [], 0
-        for j, c in enumerate(self.spec.candidates):
-            n = len(c.params)
-            if j != k:
-                x.extend(self.x[i:i + n])
-            i += n
-        return np.array(x)
+        return self.values_of([j for j in range(len(self.spec.candidates)) if j != k])
 
 
 def noise_weights(ev: Evaluator, x, pairing, names, n_params, weights: Weights) -> Weights:

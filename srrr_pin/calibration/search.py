@@ -342,10 +342,8 @@ def refine(current: Fit, library, fitter: Fitter, max_effects: int) -> Fit:
                 conflicts(others, v) for v in variants):
             k += 1
             continue
-        ends = np.cumsum([0] + [len(c.params) for c in cands])
-        kept = [current.x[ends[i]:ends[i + 1]] for i in keep]
-        values = current.x[ends[k]:ends[k + 1]]
-        start = np.concatenate(kept + [local_start(cand, values, v) for v in variants])
+        values = current.values_of([k])
+        start = np.concatenate([current.values_of(keep)] + [local_start(cand, values, v) for v in variants])
         refined = fitter([FitJob(others.plus(*variants), start)], "refine", f"refine {cand.name}")[0]
         if not refined.implausible and significantly_better(refined, current):
             current = refined  # its locals go last: the next candidate is at the same position k

@@ -69,3 +69,18 @@ def test_the_spans_searched_within_a_step_are_those_of_one_or_two_rods_that_woul
     out = search.span_rivals(fits, two_rods, current, fitter, 1)
     assert searched == [two_rods.spec.name, one_rod.spec.name]  # the best first, at most SPAN_RIVALS
     assert set(out) == {two_rods.spec.candidates, one_rod.spec.candidates}
+
+
+def test_a_fit_s_values_by_candidate_position():
+    import numpy as np
+
+    from srrr_pin.calibration.candidates import Spec
+    from srrr_pin.calibration.fit import Fit
+
+    by_name = {c.name: c for c in candidate_library()}
+    spec = Spec((by_name["payload"], by_name["joint_compliance B (all limbs)"], by_name["foot_compliance (all limbs)"]))
+    fit = Fit.__new__(Fit)
+    fit.spec, fit.x = spec, np.arange(7.0)  # payload m and offset (4), k (1), k_n and k_t (2)
+    assert fit.values_of([2, 0]).tolist() == [5.0, 6.0, 0.0, 1.0, 2.0, 3.0]
+    assert fit.values_without(1).tolist() == [0.0, 1.0, 2.0, 3.0, 5.0, 6.0]
+    assert fit.values_of([]).size == 0

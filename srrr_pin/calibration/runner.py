@@ -25,7 +25,7 @@ class Runner:
                 if done:
                     done()
             return out
-        futures = [self.pool.submit(function, *args) for args in arguments]
+        futures = _holding_interrupts(lambda: [self.pool.submit(function, *args) for args in arguments])
         out = []
         for f in futures:
             out.append(f.result())
@@ -60,8 +60,25 @@ class Runner:
         self.close(abort=kind is not None)
 
 
+def _holding_interrupts(submit):
+    """``submit()`` with Ctrl-C held until it returns, then raised as usual.
+
+    The first submit forks the workers, and a Ctrl-C that arrives during the fork is raised inside
+    an after-fork hook (``logging``'s), where Python prints "Exception ignored" and drops it: the
+    calibration then ran to its end.  Blocked, the signal waits and is raised here.
+    """
+    import signal
+
+    held = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    try:
+        return submit()
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, held)
+
+
 def _ignore_interrupts():
     """Workers leave Ctrl-C to the main process, which ends them (no traceback from each)."""
     import signal
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})  # forked while the main process held it

@@ -137,3 +137,32 @@ def test_atomic_files_get_the_permissions_of_a_plain_file(tmp_path):
     for name in ("f.csv", "g.txt"):
         assert stat.S_IMODE((tmp_path / name).stat().st_mode) == 0o644
     assert sorted(p.name for p in tmp_path.iterdir()) == ["f.csv", "g.txt"]  # no temporary left
+
+
+#: A process whose first fork of the calibration's workers meets a Ctrl-C, delivered inside the parent's
+#: after-fork hooks (where Python drops an exception as "ignored"); it says what it saw.
+_CTRL_C_DURING_FORK = """
+import os, signal
+from srrr_pin.calibration.runner import Runner
+state = {"sent": False}
+def interrupt_once():
+    if not state["sent"]:
+        state["sent"] = True
+        os.kill(os.getpid(), signal.SIGINT)
+os.register_at_fork(after_in_parent=interrupt_once)
+runner = Runner(2)
+try:
+    runner.call(abs, [(-1,), (-2,)])
+    print("finished")
+except KeyboardInterrupt:
+    print("interrupted")
+finally:
+    runner.close(abort=True)
+"""
+
+
+def test_a_ctrl_c_while_the_workers_are_forked_interrupts_the_calibration():
+    """Seen once in a fresh-clone suite: the Ctrl-C at 1 s was dropped, and calibrate ended with 0."""
+    done = subprocess.run([sys.executable, "-c", _CTRL_C_DURING_FORK], capture_output=True, text=True, timeout=60,
+                          preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    assert done.stdout.strip() == "interrupted", done.stdout + done.stderr

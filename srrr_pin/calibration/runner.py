@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import signal
+from contextlib import contextmanager
+
 
 class Runner:
     """Runs fits serially or on a pool of worker processes."""
@@ -25,7 +28,8 @@ class Runner:
                 if done:
                     done()
             return out
-        futures = _holding_interrupts(lambda: [self.pool.submit(function, *args) for args in arguments])
+        with _interrupts_held():
+            futures = [self.pool.submit(function, *args) for args in arguments]
         out = []
         for f in futures:
             out.append(f.result())
@@ -60,25 +64,22 @@ class Runner:
         self.close(abort=kind is not None)
 
 
-def _holding_interrupts(submit):
-    """``submit()`` with Ctrl-C held until it returns, then raised as usual.
+@contextmanager
+def _interrupts_held():
+    """Ctrl-C held inside the block, then raised as usual when it ends.
 
     The first submit forks the workers, and a Ctrl-C that arrives during the fork is raised inside
     an after-fork hook (``logging``'s), where Python prints "Exception ignored" and drops it: the
-    calibration then ran to its end.  Blocked, the signal waits and is raised here.
+    calibration then ran to its end.  Blocked, the signal waits and is raised as the block ends.
     """
-    import signal
-
     held = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
     try:
-        return submit()
+        yield
     finally:
         signal.pthread_sigmask(signal.SIG_SETMASK, held)
 
 
 def _ignore_interrupts():
     """Workers leave Ctrl-C to the main process, which ends them (no traceback from each)."""
-    import signal
-
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})  # forked while the main process held it

@@ -49,6 +49,9 @@ SWAP_SOURCES = 2
 FAMILY_PAIRS = 4
 #: Largest number of effect records combined (a family block counts each of its records).
 MAX_EFFECTS = 6
+#: Rounds of forward steps, refinement and a backward pass at most: a backward pass that frees room in a full
+#: budget is followed by more forward steps (:func:`search`).
+ROUNDS = 3
 #: Whole-rod fits of a step whose span is searched within the step, at most (:func:`span_rivals`).
 SPAN_RIVALS = 2
 
@@ -235,7 +238,14 @@ def simplest_as_good(fits) -> Fit:
 
 
 def search(problem: Problem, library, max_effects: int, runner, progress: bool = False):
-    """Forward steps then the backward pass.
+    """Forward steps, refinement and the backward pass, in up to :data:`ROUNDS` rounds.
+
+    A forward step may take a pair that fills the budget at once (drives plus the block of all three
+    rods' factors), and the search then ended with no room for the effect that the pair's proxies stood
+    for.  So where the budget was full and the backward pass dropped an effect, forward steps start
+    again from what is left (a hammer test of drives plus a payload, 5-400 Hz: the drives with rod factors,
+    3.5 % held out, then the payload beside them, and the backward pass dropped the rods: 0.027 %).
+    A round ends the search when it leaves a combination seen before.
 
     Parameters
     ----------
@@ -258,25 +268,43 @@ def search(problem: Problem, library, max_effects: int, runner, progress: bool =
     """
     nominal = evaluate(problem, FitJob(Spec()))
     fitter = Fitter(problem, runner, progress)
-    current, screening, located = nominal, [], []
-    for step in range(1, max_effects + 1):
-        if len(current.spec.candidates) >= max_effects:
+    current, screening, located, step, seen = nominal, [], [], 0, set()
+    for _ in range(ROUNDS):
+        current, step = forward(library, current, step, max_effects, fitter, screening, located)
+        full = len(current.spec.candidates) >= max_effects
+        current = refine(current, library, fitter, max_effects)
+        reduced = backward(current, fitter)
+        again = full and reduced is not current and reduced.spec.candidates not in seen
+        seen.add(reduced.spec.candidates)
+        current = reduced
+        if not again:
             break
+    return nominal, current, fitter.log, screening, located
+
+
+def forward(library, current: Fit, last: int, max_effects: int, fitter: Fitter, screening: list, located: list):
+    """Forward steps from ``current``, numbered from ``last`` + 1, until none is significant or the budget is
+    full: (the fit, the last step's number).
+
+    ``screening`` and ``located`` get each step's screening scores and localisation entries.
+    """
+    step = last
+    for step in range(last + 1, last + max_effects + 1):
+        if len(current.spec.candidates) >= max_effects:
+            return current, step - 1
         taken, scores, spans = forward_step(library, current, step, max_effects, fitter)
         screening.append(scores)
         if taken is None:
-            break
+            return current, step
         current = taken
         if current.spec.candidates in spans:  # its rod's span was searched within the step
             located.extend(spans[current.spec.candidates])
             continue
         # a whole-rod stiffness factor may stand for a local defect: search its span before going on
-        current, _, found = localise(problem, current, runner,
+        current, _, found = localise(fitter.problem, current, fitter.runner,
                                      lambda jobs, s=step: fitter(jobs, s, f"step {s}: spans"), ACCEPT_CV)
         located.extend(found)
-    current = refine(current, library, fitter, max_effects)
-    current = backward(current, fitter)
-    return nominal, current, fitter.log, screening, located
+    return current, step
 
 
 def local_variants(library, candidate) -> list:

@@ -7,12 +7,10 @@ per line and a floor of 0.5 % of each channel's RMS), and ``calibrate_folder`` i
 (EMA) and calibrates, told nothing of the truth.  Its answer must hold every effect of the truth, no
 proxy (no ``material``), the held-out poses at the noise, and the verdict "explained".
 
-The band is 5-200 Hz (the first seven modes of the truth, about the six modes of the CSV cases).  Over
-the bundled example's 5-400 Hz (ten modes, up to 285 Hz) the same truth and seed come out wrong at the
-time of writing: drives plus ``rod_stiffness`` AB span [0.8, 1] and CD, 2.94 % cross-validated against an
-estimated 1.21 %, "not explained", 3.5 % held-out; the search never fitted drives plus payload, which,
-restricted to those two families, explains the same identified data (0.034 % cross-validated, 0.027 %
-held-out, a far better CV score).  That is a search defect (issue 27, failure kind 1), not the data's.
+The band is the bundled example's, 5-400 Hz (ten modes, up to 285 Hz).  There a first forward step took
+the drives with the block of all three rods' factors, which filled the budget of six records: the search
+ended with drives plus ``rod_stiffness`` AB span [0.8, 1] and CD, "not explained", 3.5 % held out.  It now
+searches on once the backward pass has made room (:func:`srrr_pin.calibration.search.search`).
 """
 
 import numpy as np
@@ -26,7 +24,7 @@ from srrr_pin.studies.calibration_runs import calibrate_folder
 
 TRUTH = (JointCompliance("A", 2.0e5), JointCompliance("B", 1.3e5), JointCompliance("C", 1.3e5),
          Payload(3.0, (0.08, -0.05, 0.10)))
-BAND = (5.0, 200.0)
+BAND = (5.0, 400.0)
 
 
 def test_a_hammer_test_of_drives_and_an_offset_payload_through_ema(tmp_path):
@@ -40,19 +38,19 @@ def test_a_hammer_test_of_drives_and_an_offset_payload_through_ema(tmp_path):
     for pose, modes in run.identified.modes.items():
         f_true = written[pose].freq_hz
         err = [abs(f / f_true[np.argmin(abs(f_true - f))] - 1) for f in modes.freq_hz]
-        assert max(err) < 0.01, pose  # seen: 0.65 % at most (B04's first pair, 0.4 % apart), mostly < 0.01 %
+        assert max(err) < 0.01, pose  # seen at 5-200 Hz: 0.65 % at most (B04's first pair)
 
     assert [c.name for c in result.selected.spec.candidates] == [
         "joint_compliance A (all limbs)", "joint_compliance B (all limbs)", "joint_compliance C (all limbs)",
         "payload"], result.message
     found = {(e["family"], e.get("joint")): e for e in selected_effects_json(result.selected)}
-    assert found[("joint_compliance", "A")]["k"] == pytest.approx(2.0e5, rel=0.03)  # seen: 1.998e5
-    assert found[("joint_compliance", "B")]["k"] == pytest.approx(1.3e5, rel=0.03)  # seen: 1.299e5
-    assert found[("joint_compliance", "C")]["k"] == pytest.approx(1.3e5, rel=0.03)  # seen: 1.302e5
+    assert found[("joint_compliance", "A")]["k"] == pytest.approx(2.0e5, rel=0.03)  # seen: 1.995e5
+    assert found[("joint_compliance", "B")]["k"] == pytest.approx(1.3e5, rel=0.03)  # seen: 1.306e5
+    assert found[("joint_compliance", "C")]["k"] == pytest.approx(1.3e5, rel=0.03)  # seen: 1.294e5
     payload = found[("payload", None)]
-    assert payload["m"] == pytest.approx(3.0, rel=0.03)  # seen: 3.009
-    assert np.allclose(payload["offset"], (0.08, -0.05, 0.10), atol=0.01)  # seen: (0.081, -0.049, 0.098)
-    # seen: 0.0082 % cross-validated against an estimated noise of 0.025 % (chi-square/dof 0.09, 58 frequencies)
+    assert payload["m"] == pytest.approx(3.0, rel=0.03)  # seen: 2.988
+    assert np.allclose(payload["offset"], (0.08, -0.05, 0.10), atol=0.01)  # seen: (0.083, -0.043, 0.101)
+    # seen: 0.0337 % cross-validated against an estimated noise of 0.050 %
     assert result.verdict == "explained", result.message
     assert run.summary["verdict"] == "explained"
-    assert _heldout_error(result_model(result), truth) < 0.1  # seen: 0.0087 %
+    assert _heldout_error(result_model(result), truth) < 0.1  # seen: 0.027 %

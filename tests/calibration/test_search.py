@@ -84,3 +84,47 @@ def test_a_fit_s_values_by_candidate_position():
     assert fit.values_of([2, 0]).tolist() == [5.0, 6.0, 0.0, 1.0, 2.0, 3.0]
     assert fit.values_without(1).tolist() == [0.0, 1.0, 2.0, 3.0, 5.0, 6.0]
     assert fit.values_of([]).size == 0
+
+
+def test_a_backward_pass_that_frees_a_full_budget_is_followed_by_more_forward_steps(monkeypatch):
+    """Round 1 fills the budget with proxies (the drives with three rod factors); the backward pass drops
+    one; forward steps go on from there (the payload comes in) and the next backward pass drops the rods.
+    A round whose forward steps end below the budget, or that leaves a combination seen before, ends it."""
+    import srrr_pin.calibration.search as search
+
+    def fit(*names):
+        return SimpleNamespace(spec=SimpleNamespace(candidates=tuple(names)))
+
+    drives = ("k_A", "k_B", "k_C")
+    full = fit(*drives, "rod AB", "rod BC", "rod CD")
+    after_drop = fit(*drives, "rod AB", "rod CD")
+    with_payload = fit(*drives, "rod AB", "rod CD", "payload")
+    answer = fit(*drives, "payload")
+    forward_from, backward_of = [], []
+
+    def forward(library, current, last, max_effects, fitter, screening, located):
+        forward_from.append(current.spec.candidates)
+        after = {(): full, after_drop.spec.candidates: with_payload, answer.spec.candidates: answer}
+        return after[current.spec.candidates], last + 1  # from the answer: no step is significant
+
+    def backward(current, fitter):
+        backward_of.append(current.spec.candidates)
+        after = {full.spec.candidates: after_drop, with_payload.spec.candidates: answer, answer.spec.candidates: answer}
+        return after[current.spec.candidates]
+
+    monkeypatch.setattr(search, "evaluate", lambda problem, job: fit())
+    monkeypatch.setattr(search, "Fitter", lambda problem, runner, progress: SimpleNamespace(log=[]))
+    monkeypatch.setattr(search, "forward", forward)
+    monkeypatch.setattr(search, "refine", lambda current, library, fitter, max_effects: current)
+    monkeypatch.setattr(search, "backward", backward)
+    assert search.search(None, [], 6, None)[1] is answer
+    # rounds 1 and 2 each ended full and their backward passes dropped something; round 3, from the answer,
+    # took no step (not full): the search ends there
+    assert forward_from == [(), after_drop.spec.candidates, answer.spec.candidates]
+    assert backward_of == [full.spec.candidates, with_payload.spec.candidates, answer.spec.candidates]
+
+    # without rounds (one pass, as before): the proxies stay
+    forward_from.clear()
+    monkeypatch.setattr(search, "ROUNDS", 1)
+    assert search.search(None, [], 6, None)[1] is after_drop
+    assert forward_from == [()]

@@ -1,6 +1,7 @@
 """The search: which effects, judged on poses left out of the fit.
 
-Forward steps with swaps and a backward pass.  Each step screens every candidate
+Forward steps with swaps and a backward pass, in rounds where a round fills the budget and
+its backward pass makes room (:func:`search`).  Each step screens every candidate
 (:mod:`~srrr_pin.calibration.screening`), fits the best global and local candidate
 of each family, each family's global candidates as a block and the pairs of the
 best ones (:mod:`~srrr_pin.calibration.fit`), and judges them by leave-poses-out

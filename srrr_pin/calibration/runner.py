@@ -42,17 +42,18 @@ class Runner:
         if self.pool is None:
             return
         if abort:
-            processes = list(getattr(self.pool, "_processes", {}).values())
+            # read before shutdown(), which sets both to None
+            processes = list((getattr(self.pool, "_processes", None) or {}).values())
+            manager = getattr(self.pool, "_executor_manager_thread", None)
             self.pool.shutdown(wait=False, cancel_futures=True)
             for p in processes:
                 p.terminate()
             for p in processes:
                 p.join(5)
-            # the executor's manager thread closes its wake-up pipe once it sees the workers gone; an exit before
-            # that races with it (Python 3.11's _python_exit writes to the pipe as it closes: EBADF on stderr)
-            manager = getattr(self.pool, "_executor_manager_thread", None)
+            # the manager thread closes its wake-up pipe once it sees the workers gone; an exit before that races
+            # with it (Python 3.11's _python_exit writes to the pipe as the thread closes it: EBADF on stderr)
             if manager is not None:
-                manager.join(5)
+                manager.join(30)
         else:
             self.pool.shutdown()
 

@@ -8,7 +8,10 @@ A rival is a plausible fit (:mod:`~srrr_pin.calibration.priors`) of the search's
 * predicts the left-out poses at the noise level itself (:func:`~srrr_pin.calibration.verdict.passes`);
 * is not predicted worse with significance: the selected fit's mode-by-mode gain over it
   (:func:`~srrr_pin.calibration.search.paired_gain`) stays below
-  :data:`~srrr_pin.calibration.search.SIGNIFICANCE`.
+  :data:`~srrr_pin.calibration.search.SIGNIFICANCE`;
+* is not another rival padded: a rival whose footprint holds a smaller rival's, and that does not
+  predict significantly better than it (a payload with the joint masses at their least, or a
+  rigid plate), is that smaller rival again and is left out (:func:`simplest`).
 
 Where the data hold such a rival, the verdict is ambiguous, and each rival says where its
 predictions and the selected one's differ most: the poses and modes that a next measurement
@@ -76,11 +79,26 @@ def find_rivals(selected, fits, noise: dict, measured=None) -> list:
         if gain >= SIGNIFICANCE:
             continue
         found.append((fit, gain))
+    found = simplest(found)
     found.sort(key=lambda fg: (fg[0].cv_score, fg[0].spec.name))
     return [{"name": fit.spec.name, "families": fit.spec.families, "effects": selected_effects_json(fit),
              "cv_freq_rms_pct": fit.cv.freq_rms_pct, "cv_score": fit.cv_score, "paired_gain": gain,
              "differ_most": where_they_differ(selected, fit, noise["reference_freq_pct"], measured)}
             for fit, gain in found[:MAX_RIVALS]]
+
+
+def simplest(found: list) -> list:
+    """The rivals (``(fit, gain)`` pairs) that hold no smaller rival, or predict significantly better than it.
+
+    A fit whose :func:`footprint` strictly holds another's adds effects to that one's; where its
+    mode-by-mode gain over it (:func:`~srrr_pin.calibration.search.paired_gain`) stays below
+    :data:`~srrr_pin.calibration.search.SIGNIFICANCE`, the added effects are not seen in the data (at
+    their bounds, or fitted to the noise), and the smaller rival says the same with fewer words.
+    """
+    prints = [footprint(fit.spec) for fit, _ in found]
+    return [(fit, gain) for (fit, gain), own in zip(found, prints)
+            if not any(other < own and paired_gain(smaller, fit) < SIGNIFICANCE
+                       for (smaller, _), other in zip(found, prints))]
 
 
 def where_they_differ(a, b, noise_pct: float, measured=None, n: int = DIFFER_MOST) -> list:

@@ -7,7 +7,7 @@ allows, the verdict, and the error at poses the calibration never saw.
 
 import numpy as np
 import pytest
-from test_calibration import TRAIN, _heldout_error
+from test_calibration import HELD, TRAIN, _heldout_error
 
 from srrr_pin import FootCompliance, Payload, RodStiffness, build_model
 from srrr_pin.calibration import calibrate, result_model, selected_effects_json
@@ -63,3 +63,46 @@ def test_a_stiffness_loss_at_mid_span_of_one_cd_rod_is_a_rod_span_not_a_foot():
     assert factor == pytest.approx(0.3, abs=0.1)  # seen: 0.301 (the span [0.4, 0.7] gives 0.352)
     assert result.verdict == "explained", result.message  # seen: 0.339 % cross-validated, noise 0.337 %
     assert _heldout_error(result_model(result), truth) < 0.1  # seen: 0.029 % (the foot: 0.326 %)
+
+
+def _heldout_measured_modes(model, truth_model, n_modes) -> float:
+    """The frequency RMS (%) at the held-out poses over the truth's first ``n_modes`` modes: what the test measures."""
+    from srrr_pin.core.modal import natural_frequencies
+    from srrr_pin.correlation.pairing import pair_modes
+
+    errs = []
+    for pose in HELD:
+        f_true = natural_frequencies(truth_model, pose, n_modes)
+        f = natural_frequencies(model, pose, n_modes + 4)
+        errs.extend(f[list(pair_modes(f_true, f).index)] / f_true - 1)
+    return float(100 * np.sqrt(np.mean(np.square(errs))))
+
+
+def test_a_small_payload_or_a_lighter_softer_alloy_is_ambiguous_from_four_frequencies():
+    """0.5 kg on the platform, measured as 4 frequencies a pose (no shapes) at 0.3 % noise.  Rods 6 % softer
+    and 6 % lighter than the datasheet (two prior sd: a plausible alloy) predict the same frequencies: the
+    test cannot tell them apart, and the answer must say so with both named.  Seen: material selected, the
+    payload its rival, 0.2 noise sd apart at most, held-out 0.058 % and 0.059 %.  Seeds 4 and 5 name the same
+    pair (seed 5 selects the payload; seed 4 adds joint masses at A, B and C as a third rival, 0.41 % held
+    out).  Before rivals were cut to their simplest form, the payload also came back padded: with rod factors
+    at 1, sensor masses at their least, a rigid plate."""
+    from srrr_pin.io.model_file import model_from_dict
+
+    truth, _, result = _run((Payload(0.5, (0.0, 0.0, 0.03)),), seed=3, n_modes=4, with_shapes=False)
+    assert result.verdict == "ambiguous", result.message
+    answers = {result.selected.spec.name: selected_effects_json(result.selected)}
+    answers.update({r["name"]: r["effects"] for r in result.rivals})
+    assert set(answers) == {"payload", "material"}, list(answers)  # both named, nothing padded beside them
+    payload, material = answers["payload"][0], answers["material"][0]
+    assert payload["m"] == pytest.approx(0.5, rel=0.06)  # seen: 0.487 kg
+    # the alloy: E and density low together (the rods' wave speeds kept, their share of the stiffness lowered)
+    assert 0.9 < material["E_factor"] < 0.98 and material["density_factor"] == pytest.approx(material["E_factor"],
+                                                                                              abs=0.02)
+    assert not result.selected.implausible  # seen: E x 0.941, density x 0.936
+    rival = result.rivals[0]
+    assert rival["differ_most"] and rival["paired_gain"] < 2.0  # where a next test should look, from plan --after
+    # each predicts the poses the calibration never saw, at the modes this test measures, within the noise
+    for name, effects in answers.items():
+        model = model_from_dict({"effects": [{k: v for k, v in e.items() if k != "std"} for e in effects]},
+                                elements_per_rod=4)
+        assert _heldout_measured_modes(model, truth, 4) < 0.4, name  # noise 0.3 %

@@ -60,9 +60,15 @@ def test_rivals_are_plausible_unnested_fits_at_the_noise_that_the_selected_does_
     finer = _fit(base, candidates=("foot_compliance (all limbs)",))  # more of the same physics: no rival
     proxy = _fit(base, candidates=("material",), implausible=["material: E_factor = 0.7"])
     poor = _fit(3 * base, candidates=("joint_compliance A (all limbs)",))
-    fits = [(1, f) for f in (selected, rival, nested, finer, proxy, poor)]
+    # the rival padded with a payload that changes nothing: the rival again, left out
+    padded = _fit(base + 0.05 * rng.standard_normal(base.shape), candidates=("rod_stiffness limb 2 CD", "payload"))
+    # the rival with joint masses that predict every mode better: a rival of its own
+    sharper = _fit(0.8 * base, candidates=("rod_stiffness limb 2 CD", "joint_mass A (all limbs)"))
+    fits = [(1, f) for f in (selected, rival, nested, finer, proxy, poor, padded, sharper)]
     found = find_rivals(selected, fits, noise)
-    assert [r["name"] for r in found] == ["rod_stiffness limb 2 CD"]
+    assert sorted(r["name"] for r in found) == ["rod_stiffness limb 2 CD",
+                                                 "rod_stiffness limb 2 CD + joint_mass A (all limbs)"]
+    found = [r for r in found if r["name"] == "rod_stiffness limb 2 CD"]
     largest = np.max(np.abs(np.array([rival.train.per_pose[f"P{i}"]["freq_error_pct"] for i in range(10)]) - base))
     assert found[0]["differ_most"][0]["difference_sd"] == pytest.approx(largest / 0.3, rel=1e-9)
     assert len(found[0]["differ_most"]) == 5

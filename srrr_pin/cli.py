@@ -228,6 +228,23 @@ def cmd_validate(args) -> int:
     return 0
 
 
+def cmd_plan(args) -> int:
+    from .plan.output import plan_to_folder
+
+    shape_noise = None if args.frequencies_only else args.shape_noise
+    plan = plan_to_folder(args.out, args.model, args.families, args.budget_poses, args.budget_sensors,
+                          args.freq_noise, shape_noise, args.candidate_poses, args.candidate_sensors,
+                          args.candidates, args.modes, args.seed, args.workers)
+    for which in ("default", "plan"):
+        c = getattr(plan, which)
+        if c is not None:
+            print(f"{which:8s} {len(c['poses']):3d} poses {len(c['sensors']):3d} sensors: worst pair "
+                  f"{' vs '.join(c['worst_pair'])}, margin {c['margin']:.3g} noise sd")
+    print(f"wrote {args.out}/ (poses.csv, sensors.csv, plan.json, report.html); {len(plan.rejected)} candidate "
+          f"poses rejected (plan.json); {plan.settings['seconds']:.1f} s")
+    return 0
+
+
 def cmd_map(args) -> int:
     from .studies.workspace import workspace_map
 
@@ -430,6 +447,37 @@ def build_parser() -> argparse.ArgumentParser:
 
     from .studies.fastpath import DEFAULT_ROD_MODES
     from .studies.workspace import DEFAULT_XY_RANGE
+
+    p = sub.add_parser("plan", help="test design: the poses and sensors that tell rival effects apart",
+                       description="Chooses, within the budget, the poses (drawn over the workspace, and the "
+                                   "user's) and sensors (every rod and the platform, or the user's) whose "
+                                   "measured modes tell the rival effect families apart best: the worst pair's "
+                                   "margin, in noise standard deviations, is maximised.  Writes poses.csv and "
+                                   "sensors.csv for the lab, plan.json and report.html beside the default design "
+                                   "(the bundled example lab's test).")
+    p.add_argument("--out", type=Path, required=True, metavar="DIR",
+                   help="writes DIR/poses.csv, sensors.csv, plan.json, report.html, margins.png, layout.png")
+    p.add_argument("--model", type=Path, default=None, metavar="FILE.json",
+                   help="base model file (nominal by default); a calibrated model.json works too")
+    p.add_argument("--families", nargs="+", default=None, metavar="FAMILY",
+                   help="the rival families (default: every family but point_mass, the sensors' own mass)")
+    p.add_argument("--budget-poses", type=int, default=12, metavar="N", help="poses at most (default 12)")
+    p.add_argument("--budget-sensors", type=int, default=11, metavar="K", help="sensors at most (default 11)")
+    p.add_argument("--freq-noise", type=float, default=0.3, metavar="PCT",
+                   help="frequency noise (%% of each frequency, default 0.3)")
+    p.add_argument("--shape-noise", type=float, default=3.0, metavar="PCT",
+                   help="shape noise (%% of each shape's largest entry, default 3)")
+    p.add_argument("--frequencies-only", action="store_true", help="a test that measures frequencies, no shapes")
+    p.add_argument("--modes", type=int, default=6, metavar="N", help="modes measured at each pose (default 6)")
+    p.add_argument("--candidate-poses", type=Path, default=None, metavar="CSV",
+                   help="the user's candidate poses (a pose file), beside those drawn")
+    p.add_argument("--candidate-sensors", type=Path, default=None, metavar="CSV",
+                   help="the user's candidate sensors (sensors.csv), instead of the grid on every rod and the platform")
+    p.add_argument("--candidates", type=int, default=None, metavar="N",
+                   help="poses drawn over the workspace as candidates (default 40)")
+    p.add_argument("--seed", type=int, default=0, help="of the candidates' draw and the search (default 0)")
+    p.add_argument("--workers", type=int, default=1, help="worker processes (default 1)")
+    p.set_defaults(func=cmd_plan)
 
     p = sub.add_parser("map", help="workspace map of the natural frequencies (paper Fig. 8)")
     p.add_argument("--pose", choices=("paper1", "paper2"), default="paper1",

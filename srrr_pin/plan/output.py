@@ -1,0 +1,193 @@
+"""A plan's folder: ``poses.csv`` and ``sensors.csv`` for the lab (and for ``calibrate``), ``plan.json``, the
+pictures and ``report.html``; written whole or not at all."""
+
+from __future__ import annotations
+
+import base64
+import html
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+from ..io.measured import write_sensors
+from ..io.outputs import atomic_folder, check_output_folder
+from ..io.poses import write_poses
+from .design import Plan, plan_test
+
+#: What ``plan`` writes in its folder.
+PLAN_OUTPUTS = ("poses.csv", "sensors.csv", "plan.json", "margins.png", "layout.png", "report.html")
+
+
+def _jsonable(x):
+    if isinstance(x, dict):
+        return {k: _jsonable(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_jsonable(v) for v in x]
+    if isinstance(x, (np.floating, float)):
+        return None if not math.isfinite(float(x)) else float(x)
+    if isinstance(x, np.integer):
+        return int(x)
+    return x
+
+
+def plan_dict(plan: Plan) -> dict:
+    """The content of plan.json: ``plan`` and ``default`` (each with ``worst_pair``, ``margin``, ``pairs``,
+    ``parameter_std``, ``information``, ``automac``), ``gain`` (the worst margin's, plan over default),
+    ``settings`` and ``rejected``."""
+    gain = None
+    if plan.default is not None and plan.default["margin"]:
+        gain = plan.plan["margin"] / plan.default["margin"]
+    return _jsonable({"plan": plan.plan, "default": plan.default, "gain": gain, "settings": plan.settings,
+                      "rejected": plan.rejected, "poses": [p.as_row() for p in plan.poses],
+                      "sensors": [{"sensor": s.name, "body": s.body, "s": s.s, "uvw": s.uvw} for s in plan.sensors]})
+
+
+def margins_figure(plan: Plan):
+    """Each rival pair's margin (noise units), the default design against the plan."""
+    import matplotlib
+    import matplotlib.ticker
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    pairs = [tuple(r["pair"]) for r in plan.plan["pairs"]]
+    planned = {tuple(r["pair"]): r["margin"] for r in plan.plan["pairs"]}
+    default = {tuple(r["pair"]): r["margin"] for r in plan.default["pairs"]} if plan.default else {}
+    fig, ax = plt.subplots(figsize=(8, 0.35 * len(pairs) + 1.4), layout="constrained")
+    y = np.arange(len(pairs))
+    if default:
+        ax.barh(y + 0.2, [default[p] for p in pairs], 0.4, color="#999", label="default design")
+    ax.barh(y - 0.2, [planned[p] for p in pairs], 0.4, color="#48c", label="plan")
+    ax.set_yticks(y)
+    ax.set_yticklabels([" vs ".join(p) for p in pairs], fontsize=8)
+    ax.invert_yaxis()
+    ax.set_xscale("log")
+    ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
+    ax.set_xlabel("margin: what the better-fitting rival leaves unexplained (noise standard deviations)")
+    ax.set_title("How far apart the test holds each pair of rival effects")
+    ax.legend(fontsize=8)
+    return fig
+
+
+def layout_figure(plan: Plan, model=None):
+    """The planned poses (each limb A-B-C-D, the platform) and the planned sensors at the first pose."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from ..core.interpolation import sensor_positions
+    from ..core.model import build_model, set_pose
+
+    model = model or build_model(elements_per_rod=1)
+    fig = plt.figure(figsize=(11, 5), layout="constrained")
+    for k, (title, first) in enumerate((("the planned poses", False), ("the planned sensors (first pose)", True))):
+        ax = fig.add_subplot(1, 2, k + 1, projection="3d")
+        for i, pose in enumerate(plan.poses[:1] if first else plan.poses):
+            data = model.createData()
+            set_pose(model, data, pose)
+            g = data.geometry
+            colour = "#48c" if first else plt.cm.viridis(i / max(1, len(plan.poses) - 1))
+            for limb in g.points:
+                ax.plot(*limb.T, color=colour, lw=1.5 if first else 0.8)
+            corners = g.points[:, 0]
+            ax.plot(*np.vstack([corners, corners[:1]]).T, color=colour, lw=1.5 if first else 0.8)
+            if first:
+                xyz = sensor_positions(g, plan.sensors, model, pose)
+                ax.scatter(*xyz.T, color="#c44", s=18)
+                for s, p in zip(plan.sensors, xyz):
+                    ax.text(*p, s.name, fontsize=6)
+        ax.set_xlabel("x (m)")
+        ax.set_ylabel("y (m)")
+        ax.set_zlabel("z (m)")
+        ax.set_title(title)
+        ax.set_box_aspect((1, 1, 0.5))
+    return fig
+
+
+def report_html(plan: Plan, figures: dict) -> str:
+    """report.html: the plan against the default design, the pictures inline."""
+    d = plan_dict(plan)
+    rows = []
+    for which in ("plan", "default"):
+        c = d[which]
+        if c is None:
+            continue
+        rows.append(f"<tr><td>{which}</td><td>{len(c['poses'])}</td><td>{len(c['sensors'])}</td>"
+                    f"<td>{html.escape(' vs '.join(c['worst_pair']))}</td><td>{c['margin']:.3g}</td>"
+                    f"<td>{'' if c['automac_max'] is None else format(c['automac_max'], '.3f')}</td></tr>")
+    pairs = []
+    for r in d["plan"]["pairs"]:
+        dm = next((q["margin"] for q in (d["default"] or {}).get("pairs", []) if q["pair"] == r["pair"]), None)
+        pairs.append(f"<tr><td>{html.escape(' vs '.join(r['pair']))}</td><td>{'' if dm is None else f'{dm:.3g}'}</td>"
+                     f"<td>{r['margin']:.3g}</td></tr>")
+    images = "".join(f"<h2>{html.escape(caption)}</h2><img src='data:image/png;base64,"
+                     f"{base64.b64encode(png).decode()}' style='max-width:100%'>"
+                     for caption, png in figures.values())
+    s = d["settings"]
+    return f"""<!DOCTYPE html><html><head><meta charset='utf-8'><title>srrr-pin plan</title>
+<style>body{{font-family:sans-serif;max-width:60em;margin:2em auto}}td,th{{padding:2px 8px;text-align:left}}</style>
+</head><body><h1>Test plan</h1>
+<p>Rival families: {html.escape(', '.join(s['families']))}. Budget: {s['budget_poses']} poses, {s['budget_sensors']}
+sensors; noise {s['freq_noise_pct']} % of each frequency, shapes {s['shape_noise_pct']} % of each shape's largest entry
+(None: frequencies only); {s['n_modes']} modes a pose; {s['candidate_poses']} candidate poses,
+{s['candidate_sensors']} candidate sensors.  The margin of a pair is what the better-fitting rival leaves
+unexplained of the other's data, in noise standard deviations, each rival linearised about its reference values.</p>
+<table><tr><th>design</th><th>poses</th><th>sensors</th><th>worst pair</th><th>margin</th><th>worst AutoMAC</th></tr>
+{''.join(rows)}</table>
+<h2>Every pair</h2><table><tr><th>pair</th><th>default</th><th>plan</th></tr>{''.join(pairs)}</table>
+<h2>Poses</h2><p>{html.escape(', '.join(d['plan']['poses']))}</p>
+<h2>Sensors</h2><p>{html.escape(', '.join(d['plan']['sensors']))}</p>
+{images}
+<p>{len(plan.rejected)} candidate poses rejected (plan.json, <code>rejected</code>, with each reason).</p>
+</body></html>
+"""
+
+
+def write_plan(out, plan: Plan, model=None) -> list:
+    """Write the plan's folder whole (:data:`PLAN_OUTPUTS`); returns the paths written."""
+    import io
+
+    import matplotlib.pyplot as plt
+
+    figures = {}
+    for name, caption, make in (("margins.png", "Each rival pair's margin, default against plan", margins_figure),
+                                ("layout.png", "The planned poses and sensors", None)):
+        fig = make(plan) if make else layout_figure(plan, model)
+        buf = io.BytesIO()
+        fig.savefig(buf, format="png", dpi=110)
+        plt.close(fig)
+        figures[name] = (caption, buf.getvalue())
+    out = Path(out)
+    with atomic_folder(out) as tmp:
+        write_poses(tmp / "poses.csv", plan.poses)
+        write_sensors(tmp / "sensors.csv", plan.sensors)
+        (tmp / "plan.json").write_text(json.dumps(plan_dict(plan), indent=1))
+        for name, (_, png) in figures.items():
+            (tmp / name).write_bytes(png)
+        (tmp / "report.html").write_text(report_html(plan, figures))
+    return [out / name for name in PLAN_OUTPUTS]
+
+
+def plan_to_folder(out, model_path=None, families=None, n_poses: int = 12, n_sensors: int = 11,
+                   freq_noise_pct: float = 0.3, shape_noise_pct: float | None = 3.0, poses_csv=None, sensors_csv=None,
+                   n_candidates: int | None = None, n_modes: int = 6, seed: int = 0, workers: int = 1) -> Plan:
+    """``srrr-pin plan``: check the folder first, read the inputs, plan, write the folder."""
+    from ..io.measured import read_sensors
+    from ..io.model_file import load_model, load_priors
+    from ..io.poses import read_poses
+    from .design import N_CANDIDATES
+
+    check_output_folder(out, PLAN_OUTPUTS)
+    model = load_model(model_path) if model_path is not None else None
+    priors = load_priors(model_path) if model_path is not None else None
+    parameters = None if model is None else model.parameters
+    poses = read_poses(poses_csv, parameters, check_reach=False) if poses_csv is not None else None
+    sensors = read_sensors(sensors_csv) if sensors_csv is not None else None
+    plan = plan_test(model, families, n_poses, n_sensors, freq_noise_pct, shape_noise_pct, poses, sensors,
+                     N_CANDIDATES if n_candidates is None else n_candidates, n_modes, seed, workers=workers,
+                     priors=priors)
+    write_plan(out, plan)
+    return plan

@@ -64,6 +64,24 @@ def candidates_table(result: CalibrationResult) -> list:
     return fitted_rows + others
 
 
+def spec_record(fit) -> dict:
+    """A fit's combination as ``plan --after`` reads it back: its candidates' names and fitted values."""
+    return {"name": fit.spec.name, "candidates": [c.name for c in fit.spec.candidates], "x": list(fit.x)}
+
+
+def test_record(result: CalibrationResult) -> dict:
+    """The test a calibration was made on, as ``plan --after`` reads it: the poses, the sensors, the modes
+    measured at each pose, whether shapes were, and the base model (parameters, held effects, arm)."""
+    measured = result.measured
+    return {"poses": [p.as_row() for p in measured.poses],
+            "sensors": [{"sensor": s.name, "body": s.body, "s": s.s, "uvw": None if s.uvw is None else list(s.uvw)}
+                        for s in measured.sensors],
+            "modes_per_pose": {p.name: int(len(measured.modes[p.name].freq_hz)) for p in measured.poses},
+            "shapes": measured.has_shapes,
+            "families": list(dict.fromkeys(c.family for c in result.library)),
+            "base_model": result.base.build(result.parameters, (), result.elements).to_dict()}
+
+
 def summary_dict(result: CalibrationResult) -> dict:
     """The content of summary.json."""
     sel, nom = result.selected, result.nominal
@@ -94,6 +112,8 @@ def summary_dict(result: CalibrationResult) -> dict:
         "shapes": result.measured.has_shapes,
         "per_pose": {"before": nom.train.per_pose, "after": sel.train.per_pose},
         "seconds": result.seconds,
+        "selected_spec": spec_record(sel),
+        "test": test_record(result),
     })
 
 

@@ -62,7 +62,8 @@ def find_rivals(selected, fits, noise: dict, measured=None) -> list:
     -------
     list of dict
         Best cross-validated score first: ``name``, ``families``, ``effects`` (as in the model
-        file, with ``std``), ``cv_freq_rms_pct``, ``cv_score``, ``paired_gain`` (the selected
+        file, with ``std``), ``candidates`` and ``x`` (the combination and its fitted values, as
+        ``plan --after`` reads them), ``cv_freq_rms_pct``, ``cv_score``, ``paired_gain`` (the selected
         fit's gain over it, a normal quantile), ``differ_most`` (:func:`where_they_differ`).
     """
     chosen = footprint(selected.spec)
@@ -82,6 +83,7 @@ def find_rivals(selected, fits, noise: dict, measured=None) -> list:
     found = simplest(found)
     found.sort(key=lambda fg: (fg[0].cv_score, fg[0].spec.name))
     return [{"name": fit.spec.name, "families": fit.spec.families, "effects": selected_effects_json(fit),
+             "candidates": [c.name for c in fit.spec.candidates], "x": [float(v) for v in fit.x],
              "cv_freq_rms_pct": fit.cv.freq_rms_pct, "cv_score": fit.cv_score, "paired_gain": gain,
              "differ_most": where_they_differ(selected, fit, noise["reference_freq_pct"], measured)}
             for fit, gain in found[:MAX_RIVALS]]

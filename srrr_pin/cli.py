@@ -231,14 +231,15 @@ def cmd_validate(args) -> int:
 def cmd_plan(args) -> int:
     from .plan.output import plan_to_folder
 
-    shape_noise = None if args.frequencies_only else args.shape_noise
     plan = plan_to_folder(args.out, args.model, args.families, args.budget_poses, args.budget_sensors,
-                          args.freq_noise, shape_noise, args.candidate_poses, args.candidate_sensors,
-                          args.candidates, args.modes, args.seed, args.workers)
-    for which in ("default", "plan"):
-        c = getattr(plan, which)
+                          args.freq_noise, args.shape_noise, args.candidate_poses, args.candidate_sensors,
+                          args.candidates, args.modes, args.seed, args.workers, after=args.after,
+                          frequencies_only=args.frequencies_only)
+    after = plan.settings.get("after")
+    for label, c in (("first test" if after else "default", plan.default), ("plan", plan.plan)):
         if c is not None:
-            print(f"{which:8s} {len(c['poses']):3d} poses {len(c['sensors']):3d} sensors: worst pair "
+            n = len(c["poses"]) + (len(plan.settings["first_test_poses"]) if after else 0)
+            print(f"{label:10s} {n:3d} poses {len(c['sensors']):3d} sensors: worst pair "
                   f"{' vs '.join(c['worst_pair'])}, margin {c['margin']:.3g} noise sd")
     print(f"wrote {args.out}/ (poses.csv, sensors.csv, plan.json, report.html); {len(plan.rejected)} candidate "
           f"poses rejected (plan.json); {plan.settings['seconds']:.1f} s")
@@ -461,14 +462,19 @@ def build_parser() -> argparse.ArgumentParser:
                    help="base model file (nominal by default); a calibrated model.json works too")
     p.add_argument("--families", nargs="+", default=None, metavar="FAMILY",
                    help="the rival families (default: every family but point_mass, the sensors' own mass)")
-    p.add_argument("--budget-poses", type=int, default=12, metavar="N", help="poses at most (default 12)")
-    p.add_argument("--budget-sensors", type=int, default=11, metavar="K", help="sensors at most (default 11)")
-    p.add_argument("--freq-noise", type=float, default=0.3, metavar="PCT",
-                   help="frequency noise (%% of each frequency, default 0.3)")
+    p.add_argument("--budget-poses", type=int, default=None, metavar="N",
+                   help="poses at most (default 12; with --after: new poses, default 6)")
+    p.add_argument("--budget-sensors", type=int, default=None, metavar="K",
+                   help="sensors at most (default 11; with --after the first test's stay unless this is given)")
+    p.add_argument("--freq-noise", type=float, default=None, metavar="PCT",
+                   help="frequency noise (%% of each frequency, default 0.3; with --after: the level the "
+                        "calibration's verdict judged against)")
     p.add_argument("--shape-noise", type=float, default=3.0, metavar="PCT",
                    help="shape noise (%% of each shape's largest entry, default 3)")
     p.add_argument("--frequencies-only", action="store_true", help="a test that measures frequencies, no shapes")
-    p.add_argument("--modes", type=int, default=6, metavar="N", help="modes measured at each pose (default 6)")
+    p.add_argument("--modes", type=int, default=None, metavar="N",
+                   help="modes measured at each pose (default 6; with --after: at each new pose, default the first "
+                        "test's)")
     p.add_argument("--candidate-poses", type=Path, default=None, metavar="CSV",
                    help="the user's candidate poses (a pose file), beside those drawn")
     p.add_argument("--candidate-sensors", type=Path, default=None, metavar="CSV",
@@ -476,6 +482,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--candidates", type=int, default=None, metavar="N",
                    help="poses drawn over the workspace as candidates (default 40)")
     p.add_argument("--seed", type=int, default=0, help="of the candidates' draw and the search (default 0)")
+    p.add_argument("--after", type=Path, default=None, metavar="CAL_DIR",
+                   help="the next measurement after a calibration (a folder srrr-pin calibrate wrote): new poses "
+                        "that best separate its answer from its rivals (or from its answer plus each other "
+                        "family, where it named none); poses.csv holds the new poses only")
     p.add_argument("--workers", type=int, default=1, help="worker processes (default 1)")
     p.set_defaults(func=cmd_plan)
 

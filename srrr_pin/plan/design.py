@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..calibration.candidates import conflicts
 from ..calibration.runner import Runner
 from ..core.effects import FAMILIES
 from ..errors import SrrrPinError
@@ -41,7 +42,7 @@ def _rows_job(k: int):
     """One candidate pose's rows (a worker's job; the models are the parent's, inherited at the fork)."""
     job = _JOB["current"]
     try:
-        return pose_rows(job["models"], job["poses"][k], job["sensors"], job["n_modes"])
+        return pose_rows(job["models"], job["poses"][k], job["sensors"], job["n_modes"][k])
     except SrrrPinError as exc:
         return str(exc)
 
@@ -82,11 +83,13 @@ def default_design(parameters=None) -> tuple:
 
 
 def design_criteria(space: DesignSpace, poses: list, sensors: list, pose_idx, sensor_idx) -> dict:
-    """Every criterion of one design (indices into the candidates), as plan.json states it."""
+    """Every criterion of one design (indices into the candidates; the space's fixed poses come with it), as
+    plan.json states it."""
     G = space.gram(pose_idx, sensor_idx)
     pairs = pair_margins(G, space.hypotheses)
     prec = precision(G, space.hypotheses)
-    automac = dict(zip([poses[p].name for p in pose_idx], space.auto_macs(pose_idx, sensor_idx).tolist()))
+    every = list(space.fixed_poses) + list(pose_idx)
+    automac = dict(zip([poses[p].name for p in every], space.auto_macs(pose_idx, sensor_idx).tolist()))
     return {
         "poses": [poses[p].name for p in pose_idx],
         "sensors": [sensors[s].name for s in sensor_idx],
@@ -99,6 +102,76 @@ def design_criteria(space: DesignSpace, poses: list, sensors: list, pose_idx, se
         "automac": automac,
         "automac_max": max(automac.values()) if automac and space.sigma_s is not None else None,
     }
+
+
+def _rejection(pose, reason: str, layout: str) -> dict:
+    return {"pose": pose.name, "position": list(pose.position), "rpy_deg": list(pose.rpy_deg), "layout": layout,
+            "reason": reason}
+
+
+def _check(n_poses: int, n_sensors: int, freq_noise_pct: float, shape_noise_pct) -> None:
+    if n_poses < 1 or n_sensors < 1:
+        raise SrrrPinError(f"the budget needs at least one pose and one sensor, got {n_poses} and {n_sensors}")
+    if not freq_noise_pct > 0 or (shape_noise_pct is not None and not shape_noise_pct > 0):
+        raise SrrrPinError(f"noise levels must be positive percentages, got --freq-noise {freq_noise_pct} and "
+                           f"--shape-noise {shape_noise_pct}")
+
+
+def _own_poses(poses, parameters, rejected: list) -> list:
+    own = []
+    for pose in poses or ():
+        reason = pose_rejection(pose, parameters)
+        if reason is None:
+            own.append(pose)
+        else:
+            rejected.append(_rejection(pose, reason, "given"))
+    return own
+
+
+def _measure(hypotheses, parameters, base_effects, arm, pool, sensor_pool, n_modes, workers: int,
+             rejected: list) -> tuple:
+    """Every candidate pose's rows (worker processes); a pose the base model cannot use goes to ``rejected``.
+
+    ``n_modes``: the modes measured at every pose, or a list of them per pose."""
+    n_modes = [n_modes] * len(pool) if isinstance(n_modes, int) else list(n_modes)
+    names = [p.name for p in pool]
+    if len(set(names)) != len(names):
+        raise SrrrPinError(f"candidate pose names must be unique; repeated: "
+                           f"{sorted({n for n in names if names.count(n) > 1})}")
+    models = build_models(hypotheses, parameters, base_effects, PLAN_ELEMENTS, arm=arm)
+    _JOB["current"] = {"models": models, "poses": pool, "sensors": sensor_pool, "n_modes": n_modes}
+    try:
+        with Runner(workers) as runner:
+            results = runner.call(_rows_job, [(k,) for k in range(len(pool))])
+    finally:
+        _JOB.pop("current", None)
+    rows, kept = [], []
+    for pose, r in zip(pool, results):
+        if isinstance(r, str):
+            rejected.append(_rejection(pose, r, ""))
+        else:
+            rows.append(r)
+            kept.append(pose)
+    return rows, kept
+
+
+def _space(rows, hypotheses, freq_noise_pct, shape_noise_pct, fixed_poses=()) -> DesignSpace:
+    m = max(r.shapes.shape[0] for r in rows)  # poses of fewer measured modes: their shapes padded with zero modes
+    shapes = np.stack([np.concatenate([r.shapes, np.zeros((m - r.shapes.shape[0], *r.shapes.shape[1:]))])
+                       for r in rows])
+    return DesignSpace(np.stack([r.freq_gram for r in rows]), np.stack([r.shape_gram for r in rows]),
+                       shapes, hypotheses, freq_noise_pct / 100.0,
+                       None if shape_noise_pct is None else shape_noise_pct / 100.0, tuple(fixed_poses),
+                       automac_max=AUTOMAC_MAX)
+
+
+def _settings(hypotheses, **values) -> dict:
+    return {"families": [h.name for h in hypotheses],
+            "hypotheses": [{"name": h.name, "candidates": [c.name for c in h.spec.candidates],
+                            "reference": dict(zip([p.key + ("" if p.index is None else f"[{p.index}]")
+                                                   for p in h.spec.params], h.spec.to_x(h.z_ref).tolist()))}
+                           for h in hypotheses],
+            "elements_per_rod": PLAN_ELEMENTS, "automac_limit": AUTOMAC_MAX, **values}
 
 
 def plan_test(model=None, families=None, n_poses: int = 12, n_sensors: int = 11, freq_noise_pct: float = 0.3,
@@ -133,6 +206,8 @@ def plan_test(model=None, families=None, n_poses: int = 12, n_sensors: int = 11,
         Worker processes for the candidate poses.
     with_default : bool
         Compare with the default design (its poses and sensors join the candidates).
+    priors : dict, optional
+        A model file's ``priors`` (:func:`~srrr_pin.io.model_file.load_priors`).
 
     Returns
     -------
@@ -144,11 +219,7 @@ def plan_test(model=None, families=None, n_poses: int = 12, n_sensors: int = 11,
         A budget below 1, a noise level not positive, fewer than two families, or too few plannable poses.
     """
     t0 = time.perf_counter()
-    if n_poses < 1 or n_sensors < 1:
-        raise SrrrPinError(f"the budget needs at least one pose and one sensor, got {n_poses} and {n_sensors}")
-    if not freq_noise_pct > 0 or (shape_noise_pct is not None and not shape_noise_pct > 0):
-        raise SrrrPinError(f"noise levels must be positive percentages, got --freq-noise {freq_noise_pct} and "
-                           f"--shape-noise {shape_noise_pct}")
+    _check(n_poses, n_sensors, freq_noise_pct, shape_noise_pct)
     parameters = None if model is None else model.parameters
     base_effects = () if model is None else tuple(model.effects)
     arm = None if model is None else getattr(model, "arm", None)
@@ -158,41 +229,12 @@ def plan_test(model=None, families=None, n_poses: int = 12, n_sensors: int = 11,
 
     default_poses, default_sensors = default_design(parameters) if with_default else ([], [])
     drawn, rejected = candidate_poses(n_candidates, seed=seed, parameters=parameters)
-    own = []
-    for pose in poses or ():
-        reason = pose_rejection(pose, parameters)
-        if reason is None:
-            own.append(pose)
-        else:
-            rejected.append({"pose": pose.name, "position": list(pose.position), "rpy_deg": list(pose.rpy_deg),
-                             "layout": "given", "reason": reason})
-    pool = list(default_poses) + own + drawn
-    names = [p.name for p in pool]
-    if len(set(names)) != len(names):
-        dup = sorted({n for n in names if names.count(n) > 1})
-        raise SrrrPinError(f"candidate pose names must be unique; repeated: {dup}")
+    pool = list(default_poses) + _own_poses(poses, parameters, rejected) + drawn
     sensor_pool = merge_sensors(default_sensors, sensors) if sensors else candidate_sensors(keep=default_sensors)
-
-    models = build_models(hypotheses, parameters, base_effects, PLAN_ELEMENTS, arm=arm)
-    _JOB["current"] = {"models": models, "poses": pool, "sensors": sensor_pool, "n_modes": n_modes}
-    try:
-        with Runner(workers) as runner:
-            results = runner.call(_rows_job, [(k,) for k in range(len(pool))])
-    finally:
-        _JOB.pop("current", None)
-    rows, kept = [], []
-    for pose, r in zip(pool, results):
-        if isinstance(r, str):
-            rejected.append({"pose": pose.name, "position": list(pose.position), "rpy_deg": list(pose.rpy_deg),
-                             "layout": "", "reason": r})
-        else:
-            rows.append(r)
-            kept.append(pose)
+    rows, kept = _measure(hypotheses, parameters, base_effects, arm, pool, sensor_pool, n_modes, workers, rejected)
     if len(kept) < n_poses:
         raise SrrrPinError(f"only {len(kept)} candidate poses can be planned, fewer than the budget of {n_poses}")
-    space = DesignSpace(np.stack([r.freq_gram for r in rows]), np.stack([r.shape_gram for r in rows]),
-                        np.stack([r.shapes for r in rows]), hypotheses, freq_noise_pct / 100.0,
-                        None if shape_noise_pct is None else shape_noise_pct / 100.0, automac_max=AUTOMAC_MAX)
+    space = _space(rows, hypotheses, freq_noise_pct, shape_noise_pct)
     kept_names = [p.name for p in kept]
     initial = []
     if default_poses and all(p.name in kept_names for p in default_poses):
@@ -201,15 +243,166 @@ def plan_test(model=None, families=None, n_poses: int = 12, n_sensors: int = 11,
                          seed=seed, initial=initial)
     plan = design_criteria(space, kept, sensor_pool, best["poses"], best["sensors"])
     default = design_criteria(space, kept, sensor_pool, *initial[0]) if initial else None
-    settings = {"families": [h.name for h in hypotheses], "hypotheses": [
-                    {"name": h.name, "candidates": [c.name for c in h.spec.candidates],
-                     "reference": dict(zip([p.key + ("" if p.index is None else f"[{p.index}]")
-                                            for p in h.spec.params], h.spec.to_x(h.z_ref).tolist()))}
-                    for h in hypotheses],
-                "budget_poses": n_poses, "budget_sensors": n_sensors, "freq_noise_pct": freq_noise_pct,
-                "shape_noise_pct": shape_noise_pct, "n_modes": n_modes, "elements_per_rod": PLAN_ELEMENTS,
-                "candidate_poses": len(kept), "candidate_sensors": len(sensor_pool), "seed": seed, "starts": starts,
-                "best_start": best["start"], "automac_limit": AUTOMAC_MAX,
-                "seconds": time.perf_counter() - t0}
+    settings = _settings(hypotheses, budget_poses=n_poses, budget_sensors=n_sensors, freq_noise_pct=freq_noise_pct,
+                         shape_noise_pct=shape_noise_pct, n_modes=n_modes, candidate_poses=len(kept),
+                         candidate_sensors=len(sensor_pool), seed=seed, starts=starts, best_start=best["start"],
+                         seconds=time.perf_counter() - t0)
     return Plan([kept[p] for p in best["poses"]], [sensor_pool[s] for s in best["sensors"]], plan, default,
-                    hypotheses, rejected, settings)
+                hypotheses, rejected, settings)
+
+
+def after_hypotheses(summary: dict, library) -> list:
+    """What a calibration left open (its summary.json), as hypotheses at their fitted values.
+
+    Its answer and its rivals; where it named no rival (``explained`` without one, or ``not
+    explained``), its answer and its answer with each other family of its library added at that
+    family's reference values (:func:`~srrr_pin.plan.sensitivity.reference_values`): the effects a
+    next test should be able to see beside it, or to tell apart from each other.
+    """
+    from ..calibration.candidates import Spec
+    from .sensitivity import Hypothesis, prior_precision, reference_values
+
+    by_name = {c.name: c for c in library}
+
+    def hypothesis(name, candidates, x):
+        missing = [n for n in candidates if n not in by_name]
+        if missing:
+            raise SrrrPinError(f"summary.json: candidate {missing[0]!r} is not in the calibration's library")
+        spec = Spec(tuple(by_name[n] for n in candidates))
+        return Hypothesis(name, spec, spec.to_z(np.asarray(x, dtype=float)), prior_precision(spec))
+
+    sel = summary["selected_spec"]
+    selected = hypothesis(sel["name"], sel["candidates"], sel["x"])
+    out = [selected]
+    if summary.get("rivals"):
+        out += [hypothesis(r["name"], r["candidates"], r["x"]) for r in summary["rivals"]]
+        return out
+    families = [f for f in summary["test"]["families"] if f not in NOT_PLANNED and f not in selected.spec.families]
+    for family in families:
+        spec = selected.spec
+        for c in library:
+            if c.family == family and c.scope == "global" and not conflicts(spec, c):
+                spec = spec.plus(c)
+        added = Spec(spec.candidates[len(selected.spec.candidates):])
+        if not added.candidates:
+            continue
+        z = np.concatenate([selected.z_ref, reference_values(added)])
+        out.append(Hypothesis(f"{selected.name} + {family}" if selected.spec.candidates else family, spec, z,
+                              prior_precision(spec)))
+    return out
+
+
+def plan_after(cal_dir, n_poses: int = 6, n_sensors: int | None = None, freq_noise_pct: float | None = None,
+               shape_noise_pct: float | None = None, n_candidates: int = N_CANDIDATES, seed: int = 0, starts: int = 3,
+               workers: int = 1, n_modes: int | None = None) -> Plan:
+    """The next measurement after the calibration in ``cal_dir``: the poses that best separate what it left open.
+
+    The first test's poses stay in the design (its rows count, its poses not in the budget); its
+    sensors stay, unless ``n_sensors`` is given (then they are chosen again, from the first test's and
+    the grid).  The new poses are named apart from the first test's (``N001`` ...).
+
+    Parameters
+    ----------
+    cal_dir : path
+        A folder written by ``srrr-pin calibrate`` (its summary.json records the test and the answer).
+    n_poses : int
+        New poses.
+    freq_noise_pct, shape_noise_pct : float, optional
+        Default: the noise level the calibration's verdict judged against; 3 % of each shape's largest entry
+        (where the first test measured shapes; else a test of frequencies only).
+    n_modes : int, optional
+        Modes the next test measures at each new pose (default: as many as the first test at most); the
+        first test's poses count with the modes it measured.
+
+    Returns
+    -------
+    Plan
+        ``default`` is the first test alone; ``plan`` the first test with the new poses.
+
+    Raises
+    ------
+    SrrrPinError
+        A folder without summary.json, or one written before calibrate recorded its test.
+    """
+    from ..calibration.candidates import candidate_library
+    from ..io.model_file import model_from_dict
+    from ..io.tables import read_json
+
+    t0 = time.perf_counter()
+    cal_dir = Path(cal_dir)
+    path = cal_dir / "summary.json"
+    if not path.is_file():
+        raise SrrrPinError(f"--after {cal_dir}: no summary.json there (a folder that srrr-pin calibrate wrote)")
+    summary = read_json(path, SrrrPinError)
+    if "test" not in summary or "selected_spec" not in summary:
+        raise SrrrPinError(f"{path}: records no test (written by an older srrr-pin): calibrate again to plan after it")
+    test = summary["test"]
+    if freq_noise_pct is None:
+        freq_noise_pct = (summary.get("noise") or {}).get("reference_freq_pct") or 0.3
+    if shape_noise_pct is None and test["shapes"]:
+        shape_noise_pct = 3.0
+    if not test["shapes"]:
+        shape_noise_pct = None
+    _check(n_poses, 1 if n_sensors is None else n_sensors, freq_noise_pct, shape_noise_pct)
+    base = model_from_dict(test["base_model"], f"{path}: test.base_model", elements_per_rod=PLAN_ELEMENTS)
+    parameters, arm = base.parameters, getattr(base, "arm", None)
+    first, first_sensors = _recorded_test(test, parameters)
+    library = candidate_library(test["families"], sensors=first_sensors, arm=arm)
+    hypotheses = after_hypotheses(summary, library)
+    if len(hypotheses) < 2:
+        raise SrrrPinError(f"{path}: the calibration leaves nothing open to plan for (one explanation, no family "
+                           "left to add)")
+    taken = {p.name for p in first}
+    prefix = "N"
+    while any(n.startswith(prefix) for n in taken):
+        prefix += "N"
+    drawn, rejected = candidate_poses(n_candidates, seed=seed, parameters=parameters, prefix=prefix)
+    sensor_pool = candidate_sensors(keep=first_sensors) if n_sensors is not None else list(first_sensors)
+    n_modes = max(test["modes_per_pose"].values()) if n_modes is None else n_modes
+    per_pose = [max(int(test["modes_per_pose"][p.name]), 1) for p in first] + [n_modes] * len(drawn)
+    rows, kept = _measure(hypotheses, parameters, tuple(base.effects), arm, list(first) + drawn, sensor_pool, per_pose,
+                          workers, rejected)
+    gone = [r for r in rejected if r["pose"] in taken]
+    if gone:
+        raise SrrrPinError(f"{path}: the first test's pose {gone[0]['pose']} cannot be solved: {gone[0]['reason']}")
+    fixed = list(range(len(first)))
+    pose_pool = list(range(len(first), len(kept)))
+    if len(pose_pool) < n_poses:
+        raise SrrrPinError(f"only {len(pose_pool)} candidate poses can be planned, fewer than the budget of {n_poses}")
+    space = _space(rows, hypotheses, freq_noise_pct, shape_noise_pct, fixed_poses=fixed)
+    first_idx = list(range(len(first_sensors)))
+    best = choose_design(space, pose_pool, range(len(sensor_pool)), n_poses, n_sensors or len(first_sensors),
+                         starts=starts, seed=seed, fixed_sensors=None if n_sensors is not None else first_idx)
+    plan = design_criteria(space, kept, sensor_pool, best["poses"], best["sensors"])
+    first_test = design_criteria(space, kept, sensor_pool, [], first_idx)
+    settings = _settings(hypotheses, after=str(cal_dir), verdict=summary.get("verdict"), budget_poses=n_poses,
+                         budget_sensors=n_sensors, freq_noise_pct=freq_noise_pct, shape_noise_pct=shape_noise_pct,
+                         n_modes=n_modes, candidate_poses=len(pose_pool), candidate_sensors=len(sensor_pool),
+                         first_test_poses=[p.name for p in first], seed=seed, starts=starts,
+                         best_start=best["start"], seconds=time.perf_counter() - t0)
+    return Plan([kept[p] for p in best["poses"]], [sensor_pool[s] for s in best["sensors"]], plan, first_test,
+                hypotheses, rejected, settings)
+
+
+def _recorded_test(test: dict, parameters) -> tuple:
+    """The first test's poses and sensors from summary.json's ``test``, read as their CSV files are (the same
+    checks)."""
+    import csv
+    import tempfile
+
+    from ..io.measured import read_sensors
+    from ..io.poses import read_poses
+
+    with tempfile.TemporaryDirectory() as tmp:
+        rows = test["poses"]
+        with open(Path(tmp) / "poses.csv", "w", newline="") as fh:
+            writer = csv.DictWriter(fh, fieldnames=list(rows[0]))
+            writer.writeheader()
+            writer.writerows(rows)
+        with open(Path(tmp) / "sensors.csv", "w", newline="") as fh:
+            writer = csv.writer(fh)
+            writer.writerow(["sensor", "body", "s", "u", "v", "w"])
+            for r in test["sensors"]:
+                uvw = r.get("uvw") or ["", "", ""]
+                writer.writerow([r["sensor"], r["body"], "" if r.get("s") is None else r["s"], *uvw])
+        return read_poses(Path(tmp) / "poses.csv", parameters), read_sensors(Path(tmp) / "sensors.csv")

@@ -32,14 +32,20 @@ def _jsonable(x):
     return x
 
 
+def baseline_name(plan: Plan) -> str:
+    """What the plan is compared with: ``'first_test'`` after a calibration (``plan --after``), else ``'default'``."""
+    return "first_test" if plan.settings.get("after") else "default"
+
+
 def plan_dict(plan: Plan) -> dict:
     """The content of plan.json: ``plan`` and ``default`` (each with ``worst_pair``, ``margin``, ``pairs``,
     ``parameter_std``, ``information``, ``automac``), ``gain`` (the worst margin's, plan over default),
-    ``settings`` and ``rejected``."""
+    ``settings`` and ``rejected``.  After a calibration (``plan --after``), ``first_test`` (the test that was
+    calibrated, alone) stands for ``default``, and ``plan`` is the first test with the new poses."""
     gain = None
     if plan.default is not None and plan.default["margin"]:
         gain = plan.plan["margin"] / plan.default["margin"]
-    return _jsonable({"plan": plan.plan, "default": plan.default, "gain": gain, "settings": plan.settings,
+    return _jsonable({"plan": plan.plan, baseline_name(plan): plan.default, "gain": gain, "settings": plan.settings,
                       "rejected": plan.rejected, "poses": [p.as_row() for p in plan.poses],
                       "sensors": [{"sensor": s.name, "body": s.body, "s": s.s, "uvw": s.uvw} for s in plan.sensors]})
 
@@ -58,7 +64,8 @@ def margins_figure(plan: Plan):
     fig, ax = plt.subplots(figsize=(8, 0.35 * len(pairs) + 1.4), layout="constrained")
     y = np.arange(len(pairs))
     if default:
-        ax.barh(y + 0.2, [default[p] for p in pairs], 0.4, color="#999", label="default design")
+        ax.barh(y + 0.2, [default[p] for p in pairs], 0.4, color="#999",
+                label="the first test" if baseline_name(plan) == "first_test" else "default design")
     ax.barh(y - 0.2, [planned[p] for p in pairs], 0.4, color="#48c", label="plan")
     ax.set_yticks(y)
     ax.set_yticklabels([" vs ".join(p) for p in pairs], fontsize=8)
@@ -110,8 +117,9 @@ def layout_figure(plan: Plan, model=None):
 def report_html(plan: Plan, figures: dict) -> str:
     """report.html: the plan against the default design, the pictures inline."""
     d = plan_dict(plan)
+    base = baseline_name(plan)
     rows = []
-    for which in ("plan", "default"):
+    for which in ("plan", base):
         c = d[which]
         if c is None:
             continue
@@ -120,7 +128,7 @@ def report_html(plan: Plan, figures: dict) -> str:
                     f"<td>{'' if c['automac_max'] is None else format(c['automac_max'], '.3f')}</td></tr>")
     pairs = []
     for r in d["plan"]["pairs"]:
-        dm = next((q["margin"] for q in (d["default"] or {}).get("pairs", []) if q["pair"] == r["pair"]), None)
+        dm = next((q["margin"] for q in (d[base] or {}).get("pairs", []) if q["pair"] == r["pair"]), None)
         pairs.append(f"<tr><td>{html.escape(' vs '.join(r['pair']))}</td><td>{'' if dm is None else f'{dm:.3g}'}</td>"
                      f"<td>{r['margin']:.3g}</td></tr>")
     images = "".join(f"<h2>{html.escape(caption)}</h2><img src='data:image/png;base64,"
@@ -130,14 +138,16 @@ def report_html(plan: Plan, figures: dict) -> str:
     return f"""<!DOCTYPE html><html><head><meta charset='utf-8'><title>srrr-pin plan</title>
 <style>body{{font-family:sans-serif;max-width:60em;margin:2em auto}}td,th{{padding:2px 8px;text-align:left}}</style>
 </head><body><h1>Test plan</h1>
-<p>Rival families: {html.escape(', '.join(s['families']))}. Budget: {s['budget_poses']} poses, {s['budget_sensors']}
+<p>{'After the calibration in ' + html.escape(s['after']) + ' (' + html.escape(str(s['verdict'])) + '): the new '
+   'poses, with the first test (its poses and sensors) kept. ' if s.get('after') else ''}Rivals:
+{html.escape('; '.join(s['families']))}. Budget: {s['budget_poses']} poses, {s['budget_sensors']}
 sensors; noise {s['freq_noise_pct']} % of each frequency, shapes {s['shape_noise_pct']} % of each shape's largest entry
 (None: frequencies only); {s['n_modes']} modes a pose; {s['candidate_poses']} candidate poses,
 {s['candidate_sensors']} candidate sensors.  The margin of a pair is what the better-fitting rival leaves
 unexplained of the other's data, in noise standard deviations, each rival linearised about its reference values.</p>
 <table><tr><th>design</th><th>poses</th><th>sensors</th><th>worst pair</th><th>margin</th><th>worst AutoMAC</th></tr>
 {''.join(rows)}</table>
-<h2>Every pair</h2><table><tr><th>pair</th><th>default</th><th>plan</th></tr>{''.join(pairs)}</table>
+<h2>Every pair</h2><table><tr><th>pair</th><th>{base}</th><th>plan</th></tr>{''.join(pairs)}</table>
 <h2>Poses</h2><p>{html.escape(', '.join(d['plan']['poses']))}</p>
 <h2>Sensors</h2><p>{html.escape(', '.join(d['plan']['sensors']))}</p>
 {images}
@@ -171,23 +181,39 @@ def write_plan(out, plan: Plan, model=None) -> list:
     return [out / name for name in PLAN_OUTPUTS]
 
 
-def plan_to_folder(out, model_path=None, families=None, n_poses: int = 12, n_sensors: int = 11,
-                   freq_noise_pct: float = 0.3, shape_noise_pct: float | None = 3.0, poses_csv=None, sensors_csv=None,
-                   n_candidates: int | None = None, n_modes: int = 6, seed: int = 0, workers: int = 1) -> Plan:
-    """``srrr-pin plan``: check the folder first, read the inputs, plan, write the folder."""
+def plan_to_folder(out, model_path=None, families=None, n_poses: int | None = None, n_sensors: int | None = None,
+                   freq_noise_pct: float | None = None, shape_noise_pct: float | None = 3.0, poses_csv=None,
+                   sensors_csv=None, n_candidates: int | None = None, n_modes: int | None = None, seed: int = 0,
+                   workers: int = 1, after=None, frequencies_only: bool = False) -> Plan:
+    """``srrr-pin plan``: check the folder first, read the inputs, plan (after the calibration in ``after``,
+    where given), write the folder."""
+    from ..errors import SrrrPinError
     from ..io.measured import read_sensors
     from ..io.model_file import load_model, load_priors
     from ..io.poses import read_poses
-    from .design import N_CANDIDATES
+    from .design import N_CANDIDATES, plan_after
 
     check_output_folder(out, PLAN_OUTPUTS)
+    n_candidates = N_CANDIDATES if n_candidates is None else n_candidates
+    if after is not None:
+        given = [flag for flag, v in (("--model", model_path), ("--families", families),
+                                      ("--candidate-poses", poses_csv), ("--candidate-sensors", sensors_csv),
+                                      ("--frequencies-only", frequencies_only or None)) if v is not None]
+        if given:
+            raise SrrrPinError(f"--after plans from what the calibration recorded (its base model, families, "
+                               f"test and rivals): {', '.join(given)} cannot be given with it")
+        plan = plan_after(after, 6 if n_poses is None else n_poses, n_sensors, freq_noise_pct,
+                          shape_noise_pct, n_candidates, seed, workers=workers, n_modes=n_modes)
+        write_plan(out, plan)
+        return plan
     model = load_model(model_path) if model_path is not None else None
     priors = load_priors(model_path) if model_path is not None else None
     parameters = None if model is None else model.parameters
     poses = read_poses(poses_csv, parameters, check_reach=False) if poses_csv is not None else None
     sensors = read_sensors(sensors_csv) if sensors_csv is not None else None
-    plan = plan_test(model, families, n_poses, n_sensors, freq_noise_pct, shape_noise_pct, poses, sensors,
-                     N_CANDIDATES if n_candidates is None else n_candidates, n_modes, seed, workers=workers,
+    plan = plan_test(model, families, 12 if n_poses is None else n_poses, 11 if n_sensors is None else n_sensors,
+                     0.3 if freq_noise_pct is None else freq_noise_pct, None if frequencies_only else shape_noise_pct,
+                     poses, sensors, n_candidates, 6 if n_modes is None else n_modes, seed, workers=workers,
                      priors=priors)
     write_plan(out, plan)
     return plan

@@ -257,12 +257,13 @@ def pose_measurements(models: Models, pose, sensors, n_modes: int) -> PoseMeasur
     if f0[0] < MECHANISM_HZ:
         raise SrrrPinError(f"pose {pose.name}: the base model has a mechanism there ({f0[0]:.3g} Hz)")
     f0, s0 = f0[:n_modes], s0[:, :n_modes]
-    s0 = s0 / np.max(np.abs(s0), axis=0)
+    if len(sensors):
+        s0 = s0 / np.max(np.abs(s0), axis=0)
     close = close_modes(f0)
 
     def measured(model, S=None):
         f, s, S = _modes_at(model, pose, sensors, k, S)
-        pr = pair_modes(f0, f, s0.T, s)
+        pr = pair_modes(f0, f, s0.T, s) if len(sensors) else pair_modes(f0, f)
         idx = list(pr.index)
         return f[idx] / f0 - 1.0, _scaled(s0, s[:, idx]) - s0, S
 
@@ -283,7 +284,7 @@ def pose_measurements(models: Models, pose, sensors, n_modes: int) -> PoseMeasur
     S = np.stack(shape_cols + deltas_s, axis=-1)  # (3 S, m, c)
     S[:, close, :] = 0.0
     n_s = len(sensors)
-    S = S.reshape(n_s, 3, n_modes, -1).reshape(n_s, 3 * n_modes, -1)
+    S = S.reshape(n_s, 3, n_modes, F.shape[1]).reshape(n_s, 3 * n_modes, F.shape[1])
     return PoseMeasurements(f0, close, s0.T.reshape(n_modes, n_s, 3), F, S)
 
 

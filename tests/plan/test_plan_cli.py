@@ -79,3 +79,35 @@ def test_the_users_candidate_poses_join_and_an_unreachable_one_is_reported(tmp_p
     far = [r for r in plan["rejected"] if r["pose"] == "far"]
     assert far and "out of reach" in far[0]["reason"]
     assert plan["settings"]["candidate_poses"] == 11 + 1 + 2 and len(plan["plan"]["poses"]) == 2
+
+
+def test_after_a_calibration_the_plan_adds_poses_that_separate_its_rivals(tmp_path, capsys):
+    """The paper's 12 frequencies leave joint masses and a payload apart by little: the next poses widen it."""
+    from pathlib import Path
+
+    data = Path(__file__).resolve().parents[2] / "srrr_pin" / "data" / "paper_ansys"
+    cal = tmp_path / "cal"
+    assert main(["calibrate", str(data), "--out", str(cal), "--quiet", "--workers", "1"]) == 0
+    summary = json.loads((cal / "summary.json").read_text())
+    assert summary["test"]["modes_per_pose"] == {"paper1": 6, "paper2": 6} and not summary["test"]["shapes"]
+    assert summary["selected_spec"]["candidates"] and summary["rivals"], summary["message"]
+    out = tmp_path / "next"
+    capsys.readouterr()
+    assert main(["plan", "--after", str(cal), "--out", str(out), "--budget-poses", "3", "--candidates", "5"]) == 0
+    printed = capsys.readouterr().out
+    assert "first test" in printed and "plan" in printed
+    plan = json.loads((out / "plan.json").read_text())
+    new = read_poses(out / "poses.csv")
+    assert len(new) == 3 and all(p.name.startswith("N") for p in new)  # the new poses only, named apart
+    assert read_sensors(out / "sensors.csv") == []  # the first test's (none: frequencies only)
+    assert plan["settings"]["first_test_poses"] == ["paper1", "paper2"]
+    assert plan["first_test"]["worst_pair"] == plan["plan"]["worst_pair"] or plan["gain"] > 1
+    # rows only add: the first test with more poses separates every pair at least as well
+    first = {tuple(r["pair"]): r["margin"] for r in plan["first_test"]["pairs"]}
+    assert all(r["margin"] >= first[tuple(r["pair"])] - 1e-9 for r in plan["plan"]["pairs"])
+    assert plan["gain"] > 1.5, plan["gain"]  # seen: joint_mass A vs payload, 4.20 -> 11.1 noise sd (2.64)
+    # --after takes what the calibration recorded, nothing that would contradict it
+    assert main(["plan", "--after", str(cal), "--out", str(out), "--families", "payload", "material"]) == 2
+    assert "cannot be given with it" in capsys.readouterr().err
+    assert main(["plan", "--after", str(tmp_path), "--out", str(out)]) == 2
+    assert "no summary.json there" in capsys.readouterr().err

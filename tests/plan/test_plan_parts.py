@@ -173,3 +173,27 @@ def test_a_material_is_pictured_two_prior_sd_below_its_datasheet():
     assert hyps[1].spec.name == "joint_compliance A (all limbs) + joint_compliance B (all limbs) + " \
                                 "joint_compliance C (all limbs)"
     assert isinstance(Pose, type)
+
+
+def test_after_a_calibration_the_hypotheses_are_its_answer_and_its_rivals_or_what_it_left_open():
+    from srrr_pin.calibration.candidates import candidate_library
+    from srrr_pin.plan.design import after_hypotheses
+
+    families = ["joint_compliance", "payload", "material", "point_mass"]
+    library = candidate_library(families, sensors=DEFAULT_SENSORS)
+    drives = {"name": "joint_compliance A (all limbs)", "candidates": ["joint_compliance A (all limbs)"], "x": [2e5]}
+    rival = {"name": "material", "candidates": ["material"], "x": [0.95, 0.97]}
+    summary = {"selected_spec": drives, "rivals": [rival], "test": {"families": families}}
+    hyps = after_hypotheses(summary, library)
+    assert [h.name for h in hyps] == ["joint_compliance A (all limbs)", "material"]
+    assert np.allclose(hyps[0].spec.to_x(hyps[0].z_ref), [2e5]) and np.allclose(hyps[1].spec.to_x(hyps[1].z_ref),
+                                                                                [0.95, 0.97])
+    # no rival named: the answer, and the answer with each other family (the sensors' mass is no rival)
+    hyps = after_hypotheses({**summary, "rivals": []}, library)
+    assert [h.name for h in hyps] == ["joint_compliance A (all limbs)", "joint_compliance A (all limbs) + payload",
+                                      "joint_compliance A (all limbs) + material"]
+    assert np.allclose(hyps[1].spec.to_x(hyps[1].z_ref), [2e5, 1.0, 0.0, 0.0, 0.05])  # the payload at its reference
+    # only the families the calibration searched
+    with_all = after_hypotheses({**summary, "rivals": [], "test": {"families": ["joint_compliance", "payload"]}},
+                                library)
+    assert [h.name for h in with_all] == ["joint_compliance A (all limbs)", "joint_compliance A (all limbs) + payload"]

@@ -108,6 +108,15 @@ def with_priors(strengths, family: str, priors) -> tuple:
     return tuple(replace(p, prior_sd=priors[(family, p.key)]) if (family, p.key) in priors else p for p in strengths)
 
 
+#: The payload's mass alone, at the family's start offset (0, 0, 0.05): its global candidate.  Frequencies
+#: determine a mass far better than its place, and the full payload (mass and offset, the ``'payload'``
+#: candidate, its local variant) pays for three poorly determined offsets when poses are left out: 0.5 kg
+#: there was only as good as a softer and lighter alloy (cross-validated 0.333 % against 0.336 %) while it
+#: fitted 5 noise sd better.  The search refines the mass into the full payload where that is significantly
+#: better (:func:`~srrr_pin.calibration.search.refine`).
+PAYLOAD_MASS = "payload (mass only)"
+
+
 def candidate_library(families=None, sensors=(), arm=None, priors=None) -> list:
     """All candidates of the spec's families (or of ``families``), global and local.
 
@@ -136,6 +145,10 @@ def candidate_library(families=None, sensors=(), arm=None, priors=None) -> list:
             if template:
                 out.append(Candidate("point_mass at every sensor (sensor mass loading)", name, "global",
                                      family.strengths, template))
+            continue
+        if name == "payload":  # its mass first (at the start offset), then its place as the mass's refinement
+            out.append(Candidate(PAYLOAD_MASS, name, "global", family.strengths[:1], family.template()))
+            out.append(Candidate(name, name, "local", family.strengths, family.template()))
             continue
         for suffix, scope, site in family_sites(family):
             out.append(Candidate(name + suffix, name, scope, family.strengths, family.template(**site)))
@@ -270,10 +283,12 @@ class Spec:
 
 
 def conflicts(spec: Spec, candidate: Candidate) -> bool:
-    """True if ``candidate`` cannot be added to ``spec`` (same joint, foot, rod or family twice)."""
+    """True if ``candidate`` cannot be added to ``spec`` (same joint, foot, rod or family twice; a second payload)."""
     try:
         validate_effects(spec.effects(spec.x0()) + flat((candidate.template,)))
     except ModelFileError:
+        return True
+    if candidate.family == "payload" and any(c.family == "payload" for c in spec.candidates):
         return True
     return any(c.name == candidate.name for c in spec.candidates)
 

@@ -9,9 +9,10 @@ A rival is a plausible fit (:mod:`~srrr_pin.calibration.priors`) of the search's
 * is not predicted worse with significance: the selected fit's mode-by-mode gain over it
   (:func:`~srrr_pin.calibration.search.paired_gain`) stays below
   :data:`~srrr_pin.calibration.search.SIGNIFICANCE`;
-* is not another rival padded: a rival whose footprint holds a smaller rival's, and that does not
-  predict significantly better than it (a payload with the joint masses at their least, or a
-  rigid plate), is that smaller rival again and is left out (:func:`simplest`).
+* is not another rival padded: a rival whose footprint holds a smaller rival's (or the same with
+  more parameters), and that does not predict significantly better than it (a payload with the
+  joint masses at their least, or a rigid plate), is that smaller rival again and is left out
+  (:func:`simplest`).
 
 Where the data hold such a rival, the verdict is ambiguous, and each rival says where its
 predictions and the selected one's differ most: the poses and modes that a next measurement
@@ -92,15 +93,20 @@ def find_rivals(selected, fits, noise: dict, measured=None) -> list:
 def simplest(found: list) -> list:
     """The rivals (``(fit, gain)`` pairs) that hold no smaller rival, or predict significantly better than it.
 
-    A fit whose :func:`footprint` strictly holds another's adds effects to that one's; where its
-    mode-by-mode gain over it (:func:`~srrr_pin.calibration.search.paired_gain`) stays below
-    :data:`~srrr_pin.calibration.search.SIGNIFICANCE`, the added effects are not seen in the data (at
+    A fit whose :func:`footprint` holds another's, strictly or with more parameters (the payload's place
+    beside its mass alone), adds to that one; where its mode-by-mode gain over it
+    (:func:`~srrr_pin.calibration.search.paired_gain`) stays below
+    :data:`~srrr_pin.calibration.search.SIGNIFICANCE`, what it adds is not seen in the data (effects at
     their bounds, or fitted to the noise), and the smaller rival says the same with fewer words.
     """
     prints = [footprint(fit.spec) for fit, _ in found]
+
+    def smaller(other, fp_other, fit, fp):
+        return fp_other < fp or (fp_other == fp and len(other.spec.params) < len(fit.spec.params))
+
     return [(fit, gain) for (fit, gain), own in zip(found, prints)
-            if not any(other < own and paired_gain(smaller, fit) < SIGNIFICANCE
-                       for (smaller, _), other in zip(found, prints))]
+            if not any(smaller(other, fp, fit, own) and paired_gain(other, fit) < SIGNIFICANCE
+                       for (other, _), fp in zip(found, prints))]
 
 
 def where_they_differ(a, b, noise_pct: float, measured=None, n: int = DIFFER_MOST) -> list:

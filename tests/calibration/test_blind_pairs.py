@@ -81,24 +81,26 @@ def _heldout_measured_modes(model, truth_model, n_modes) -> float:
 def test_a_small_payload_or_a_lighter_softer_alloy_is_ambiguous_from_four_frequencies():
     """0.5 kg on the platform, measured as 4 frequencies a pose (no shapes) at 0.3 % noise.  Rods 6 % softer
     and 6 % lighter than the datasheet (two prior sd: a plausible alloy) predict the same frequencies: the
-    test cannot tell them apart, and the answer must say so with both named.  Seen: material selected, the
-    payload its rival, 0.2 noise sd apart at most, held-out 0.058 % and 0.059 %.  Seeds 4 and 5 name the same
-    pair (seed 5 selects the payload; seed 4 adds joint masses at A, B and C as a third rival, 0.41 % held
-    out).  Before rivals were cut to their simplest form, the payload also came back padded: with rod factors
-    at 1, sensor masses at their least, a rigid plate."""
+    test cannot tell them apart, and the answer must say so with both named.  Seen: the payload's mass
+    (0.493 kg at the start offset) selected, material its rival, 0.4 noise sd apart at most; held out
+    0.037 % and 0.058 %.  Seeds 4 and 5 select the payload too (seed 4 explained, seed 5 ambiguous with
+    material).  Before the payload was a candidate by its mass alone, material was selected here (E x 0.941,
+    density x 0.936) with the whole payload its rival; and before rivals were cut to their simplest form,
+    the payload also came back padded: with rod factors at 1, sensor masses at their least, a rigid plate."""
     from srrr_pin.io.model_file import model_from_dict
 
     truth, _, result = _run((Payload(0.5, (0.0, 0.0, 0.03)),), seed=3, n_modes=4, with_shapes=False)
     assert result.verdict == "ambiguous", result.message
     answers = {result.selected.spec.name: selected_effects_json(result.selected)}
     answers.update({r["name"]: r["effects"] for r in result.rivals})
-    assert set(answers) == {"payload", "material"}, list(answers)  # both named, nothing padded beside them
-    payload, material = answers["payload"][0], answers["material"][0]
-    assert payload["m"] == pytest.approx(0.5, rel=0.06)  # seen: 0.487 kg
+    # both named, nothing padded beside them (the whole payload beside its mass alone is the same rival)
+    assert set(answers) == {"payload (mass only)", "material"}, list(answers)
+    payload, material = answers["payload (mass only)"][0], answers["material"][0]
+    assert payload["m"] == pytest.approx(0.5, rel=0.06)  # seen: 0.493 kg
     # the alloy: E and density low together (the rods' wave speeds kept, their share of the stiffness lowered)
     assert 0.9 < material["E_factor"] < 0.98 and material["density_factor"] == pytest.approx(material["E_factor"],
                                                                                               abs=0.02)
-    assert not result.selected.implausible  # seen: E x 0.941, density x 0.936
+    assert not result.selected.implausible
     rival = result.rivals[0]
     assert rival["differ_most"] and rival["paired_gain"] < 2.0  # where a next test should look, from plan --after
     # each predicts the poses the calibration never saw, at the modes this test measures, within the noise

@@ -260,7 +260,7 @@ def after_hypotheses(summary: dict, library) -> list:
     next test should be able to see beside it, or to tell apart from each other.
     """
     from ..calibration.candidates import Spec
-    from .sensitivity import Hypothesis, prior_precision, reference_values
+    from .sensitivity import Hypothesis, pictured_candidates, prior_precision, reference_values
 
     by_name = {c.name: c for c in library}
 
@@ -278,10 +278,11 @@ def after_hypotheses(summary: dict, library) -> list:
         out += [hypothesis(r["name"], r["candidates"], r["x"]) for r in summary["rivals"]]
         return out
     families = [f for f in summary["test"]["families"] if f not in NOT_PLANNED and f not in selected.spec.families]
+    pictured = pictured_candidates(library)
     for family in families:
         spec = selected.spec
-        for c in library:
-            if c.family == family and c.scope == "global" and not conflicts(spec, c):
+        for c in pictured:
+            if c.family == family and not conflicts(spec, c):
                 spec = spec.plus(c)
         added = Spec(spec.candidates[len(selected.spec.candidates):])
         if not added.candidates:

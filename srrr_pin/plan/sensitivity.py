@@ -30,7 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..calibration.candidates import Spec, candidate_library, conflicts
+from ..calibration.candidates import PAYLOAD_MASS, Spec, candidate_library, conflicts
 from ..core.interpolation import sensor_matrix
 from ..core.modal import compute_modes
 from ..core.model import build_model, set_pose
@@ -108,8 +108,16 @@ def reference_values(spec: Spec) -> np.ndarray:
     return np.array(z)
 
 
+def pictured_candidates(library) -> list:
+    """The global candidates of ``library`` that a plan pictures a family by: the payload whole (mass and
+    offset), not as the calibration's first candidate (its mass alone)."""
+    full = {c.name: c for c in library}
+    return [full["payload"] if c.name == PAYLOAD_MASS else c for c in library if c.scope == "global"]
+
+
 def family_hypotheses(families, priors=None, arm=None) -> list:
-    """One :class:`Hypothesis` per family: its global candidates together, at :func:`reference_values`.
+    """One :class:`Hypothesis` per family: its global candidates together, at :func:`reference_values`; the
+    payload whole (mass and offset).
 
     Raises
     ------
@@ -123,12 +131,12 @@ def family_hypotheses(families, priors=None, arm=None) -> list:
                            "no rival to plan against; leave it out of --families")
     if len(families) < 2:
         raise SrrrPinError(f"a plan tells rival effects apart: give at least two families, got {families}")
-    library = candidate_library(families, arm=arm, priors=priors)
+    pictured = pictured_candidates(candidate_library(families, arm=arm, priors=priors))
     out = []
     for family in families:
         spec = Spec()
-        for c in library:
-            if c.family == family and c.scope == "global" and not conflicts(spec, c):
+        for c in pictured:
+            if c.family == family and not conflicts(spec, c):
                 spec = spec.plus(c)
         if not spec.candidates:
             raise SrrrPinError(f"family {family}: no candidate for this robot (the arm's family needs an arm)")

@@ -17,22 +17,11 @@ import numpy as np
 from ..correlation.pairing import UNPAIRED_MAC
 from ..io.model_file import save_model
 from ..io.outputs import atomic_folder
+from ..io.tables import jsonable
 from .evaluator import Evaluator
 from .priors import priors_table
 from .result import CalibrationResult, selected_effects_json
 from .verdict import REPAIRED_MAC
-
-
-def _jsonable(x):
-    if isinstance(x, dict):
-        return {k: _jsonable(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_jsonable(v) for v in x]
-    if isinstance(x, (np.floating, float)):
-        return None if not math.isfinite(float(x)) else float(x)
-    if isinstance(x, np.integer):
-        return int(x)
-    return x
 
 
 def candidates_table(result: CalibrationResult) -> list:
@@ -85,7 +74,7 @@ def test_record(result: CalibrationResult) -> dict:
 def summary_dict(result: CalibrationResult) -> dict:
     """The content of summary.json."""
     sel, nom = result.selected, result.nominal
-    return _jsonable({
+    return jsonable({
         "families": sel.spec.families,
         "selected": selected_effects_json(sel),
         "before": nom.train.summary(),
@@ -448,11 +437,11 @@ def write_outputs_into(result: CalibrationResult, folder: Path, identification: 
     if damping is not None:
         summary["damping"] = {**damping.to_dict(), "fit": fit}
     if identification is not None:
-        summary["identification"] = _jsonable(identification_summary(identification))
+        summary["identification"] = jsonable(identification_summary(identification))
     frf_lines = []
     if frfs and damping is not None:
         frf_lines, rows = frf_section(result, damping, frfs, folder)
-        summary["frf_comparison"] = _jsonable(rows)
+        summary["frf_comparison"] = jsonable(rows)
     (folder / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     figures = _figures(result, folder)
     md = _markdown(result, summary, figures)

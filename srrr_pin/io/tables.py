@@ -175,3 +175,18 @@ def write_frequency_csv(path, results) -> None:
         for r in results:
             for k, f in enumerate(r["freq_hz"], start=1):
                 w.writerow([r["pose"], k, repr(f)] + ([repr(float(r["damping_ratio"][k - 1]))] if damping else []))
+
+
+def jsonable(x):
+    """``x`` with numpy numbers as Python ones and non-finite floats as None (JSON has no NaN), nested."""
+    import numpy as np
+
+    if isinstance(x, dict):
+        return {k: jsonable(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [jsonable(v) for v in x]
+    if isinstance(x, (np.floating, float)):
+        return None if not math.isfinite(float(x)) else float(x)
+    if isinstance(x, np.integer):
+        return int(x)
+    return x

@@ -6,7 +6,6 @@ from __future__ import annotations
 import base64
 import html
 import json
-import math
 from pathlib import Path
 
 import numpy as np
@@ -14,22 +13,11 @@ import numpy as np
 from ..io.measured import write_sensors
 from ..io.outputs import atomic_folder, check_output_folder
 from ..io.poses import write_poses
+from ..io.tables import jsonable
 from .design import Plan, plan_test
 
 #: What ``plan`` writes in its folder.
 PLAN_OUTPUTS = ("poses.csv", "sensors.csv", "plan.json", "margins.png", "layout.png", "report.html")
-
-
-def _jsonable(x):
-    if isinstance(x, dict):
-        return {k: _jsonable(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_jsonable(v) for v in x]
-    if isinstance(x, (np.floating, float)):
-        return None if not math.isfinite(float(x)) else float(x)
-    if isinstance(x, np.integer):
-        return int(x)
-    return x
 
 
 def baseline_name(plan: Plan) -> str:
@@ -45,7 +33,7 @@ def plan_dict(plan: Plan) -> dict:
     gain = None
     if plan.default is not None and plan.default["margin"]:
         gain = plan.plan["margin"] / plan.default["margin"]
-    return _jsonable({"plan": plan.plan, baseline_name(plan): plan.default, "gain": gain, "settings": plan.settings,
+    return jsonable({"plan": plan.plan, baseline_name(plan): plan.default, "gain": gain, "settings": plan.settings,
                       "rejected": plan.rejected, "poses": [p.as_row() for p in plan.poses],
                       "sensors": [{"sensor": s.name, "body": s.body, "s": s.s, "uvw": s.uvw} for s in plan.sensors]})
 

@@ -49,7 +49,7 @@ def _rows_job(k: int):
 
 @dataclass(frozen=True)
 class Plan:
-    """A planned test and what it promises beside the default design.
+    """A planned test and what it promises beside the default design (or, after a calibration, the first test).
 
     Attributes
     ----------
@@ -57,7 +57,9 @@ class Plan:
         The plan's poses (:class:`~srrr_pin.core.kinematics.Pose`) and sensors
         (:class:`~srrr_pin.io.measured.Sensor`).
     plan, default : dict
-        Their criteria (:func:`design_criteria`); ``default`` is None where no default design applies.
+        Their criteria (:func:`design_criteria`): the plan's, and the default design's (None where the
+        budget or the candidates leave it out).  After a calibration (:func:`plan_after`), ``plan`` is the
+        first test with the new poses and ``default`` the first test alone.
     hypotheses : list of Hypothesis
     rejected : list of dict
         Candidate poses that cannot be planned, each with its reason.

@@ -234,13 +234,20 @@ def cmd_plan(args) -> int:
     plan = plan_to_folder(args.out, args.model, args.families, args.budget_poses, args.budget_sensors,
                           args.freq_noise, args.shape_noise, args.candidate_poses, args.candidate_sensors,
                           args.candidates, args.modes, args.seed, args.workers, after=args.after,
-                          frequencies_only=args.frequencies_only)
+                          frequencies_only=args.frequencies_only, n_hits=args.budget_hits)
     after = plan.settings.get("after")
     for label, c in (("first test" if after else "default", plan.default), ("plan", plan.plan)):
         if c is not None:
             n = len(c["poses"]) + (len(plan.settings["first_test_poses"]) if after else 0)
             print(f"{label:10s} {n:3d} poses {len(c['sensors']):3d} sensors: worst pair "
                   f"{' vs '.join(c['worst_pair'])}, margin {c['margin']:.3g} noise sd")
+    if plan.hits is not None:
+        for label, h in (("default", plan.hits["default"]), ("plan", plan.hits)):
+            if h is not None:
+                w = h["weakest"]
+                where = ", ".join(f"{x['sensor']}:{x['dir']}" for x in h["hits"])
+                print(f"{label:10s} hits {where}: weakest mode {w['pose']} mode {w['mode']} at "
+                      f"{w['participation']:.2f} of its largest entry")
     print(f"wrote {args.out}/ (poses.csv, sensors.csv, plan.json, report.html); {len(plan.rejected)} candidate "
           f"poses rejected (plan.json); {plan.settings['seconds']:.1f} s")
     return 0
@@ -472,6 +479,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--shape-noise", type=float, default=3.0, metavar="PCT",
                    help="shape noise (%% of each shape's largest entry, default 3)")
     p.add_argument("--frequencies-only", action="store_true", help="a test that measures frequencies, no shapes")
+    p.add_argument("--budget-hits", type=int, default=None, metavar="H",
+                   help="an FRF test: choose H hammer hits (sensor and world direction) that excite every mode; "
+                        "writes DIR/hits.csv")
     p.add_argument("--modes", type=int, default=None, metavar="N",
                    help="modes measured at each pose (default 6; with --after: at each new pose, default the first "
                         "test's)")

@@ -65,6 +65,9 @@ class Plan:
         Candidate poses that cannot be planned, each with its reason.
     settings : dict
         The budget, noise levels, candidates and search settings.
+    hits : dict or None
+        For an FRF test (``n_hits``): the hammer hits (:func:`~srrr_pin.plan.hits.hit_summary`) with
+        ``default``, the default design's hit (p1 +z, the bundled hammer test's) judged alike.
     """
 
     poses: list
@@ -74,6 +77,7 @@ class Plan:
     hypotheses: list
     rejected: list
     settings: dict = field(default_factory=dict)
+    hits: dict | None = None
 
 
 def default_design(parameters=None) -> tuple:
@@ -167,6 +171,32 @@ def _space(rows, hypotheses, freq_noise_pct, shape_noise_pct, fixed_poses=()) ->
                        automac_max=AUTOMAC_MAX)
 
 
+#: The default design's hammer hit (the bundled hammer test's, ``data/example_frf``): sensor p1, +z.
+DEFAULT_HIT = ("p1", "z")
+
+
+def _hits(space: DesignSpace, poses: list, sensors: list, pose_idx, sensor_idx, n_hits: int,
+          default_idx=None) -> dict:
+    """The hammer hits of the design (indices into the candidates), and the default design's hit judged alike."""
+    from .hits import DIRECTIONS, choose_hits, hit_summary, participation
+
+    def at(p_idx, s_idx):
+        return participation(space.shapes[list(p_idx)][:, :, list(s_idx)])
+
+    part = at(pose_idx, sensor_idx)
+    out = hit_summary(part, choose_hits(part, n_hits), [sensors[s] for s in sensor_idx],
+                      [poses[p] for p in pose_idx])
+    out["default"] = None
+    if default_idx is not None:
+        d_poses, d_sensors = default_idx
+        names = [sensors[s].name for s in d_sensors]
+        if DEFAULT_HIT[0] in names:
+            column = 3 * names.index(DEFAULT_HIT[0]) + DIRECTIONS.index(DEFAULT_HIT[1])
+            out["default"] = hit_summary(at(d_poses, d_sensors), [column], [sensors[s] for s in d_sensors],
+                                         [poses[p] for p in d_poses])
+    return out
+
+
 def _settings(hypotheses, **values) -> dict:
     return {"families": [h.name for h in hypotheses],
             "hypotheses": [{"name": h.name, "candidates": [c.name for c in h.spec.candidates],
@@ -179,7 +209,7 @@ def _settings(hypotheses, **values) -> dict:
 def plan_test(model=None, families=None, n_poses: int = 12, n_sensors: int = 11, freq_noise_pct: float = 0.3,
               shape_noise_pct: float | None = 3.0, poses=None, sensors=None, n_candidates: int = N_CANDIDATES,
               n_modes: int = 6, seed: int = 0, starts: int = 3, workers: int = 1, with_default: bool = True,
-              priors=None) -> Plan:
+              priors=None, n_hits: int | None = None) -> Plan:
     """The test (poses and sensors within the budget) that best tells the rival ``families`` apart.
 
     Parameters
@@ -210,6 +240,8 @@ def plan_test(model=None, families=None, n_poses: int = 12, n_sensors: int = 11,
         Compare with the default design (its poses and sensors join the candidates).
     priors : dict, optional
         A model file's ``priors`` (:func:`~srrr_pin.io.model_file.load_priors`).
+    n_hits : int, optional
+        For an FRF test: the hammer hits to choose at the planned sensors (:mod:`~srrr_pin.plan.hits`).
 
     Returns
     -------
@@ -222,6 +254,7 @@ def plan_test(model=None, families=None, n_poses: int = 12, n_sensors: int = 11,
     """
     t0 = time.perf_counter()
     _check(n_poses, n_sensors, freq_noise_pct, shape_noise_pct)
+    _check_hits(n_hits)
     parameters = None if model is None else model.parameters
     base_effects = () if model is None else tuple(model.effects)
     arm = None if model is None else getattr(model, "arm", None)
@@ -245,12 +278,20 @@ def plan_test(model=None, families=None, n_poses: int = 12, n_sensors: int = 11,
                          seed=seed, initial=initial)
     plan = design_criteria(space, kept, sensor_pool, best["poses"], best["sensors"])
     default = design_criteria(space, kept, sensor_pool, *initial[0]) if initial else None
-    settings = _settings(hypotheses, budget_poses=n_poses, budget_sensors=n_sensors, freq_noise_pct=freq_noise_pct,
+    hits = None if not n_hits else _hits(space, kept, sensor_pool, best["poses"], best["sensors"], n_hits,
+                                          initial[0] if initial else None)
+    settings = _settings(hypotheses, budget_hits=n_hits, budget_poses=n_poses, budget_sensors=n_sensors,
+                         freq_noise_pct=freq_noise_pct,
                          shape_noise_pct=shape_noise_pct, n_modes=n_modes, candidate_poses=len(kept),
                          candidate_sensors=len(sensor_pool), seed=seed, starts=starts, best_start=best["start"],
                          seconds=time.perf_counter() - t0)
     return Plan([kept[p] for p in best["poses"]], [sensor_pool[s] for s in best["sensors"]], plan, default,
-                hypotheses, rejected, settings)
+                hypotheses, rejected, settings, hits)
+
+
+def _check_hits(n_hits) -> None:
+    if n_hits is not None and n_hits < 1:
+        raise SrrrPinError(f"--budget-hits must be >= 1, got {n_hits}")
 
 
 def after_hypotheses(summary: dict, library) -> list:
@@ -297,7 +338,7 @@ def after_hypotheses(summary: dict, library) -> list:
 
 def plan_after(cal_dir, n_poses: int = 6, n_sensors: int | None = None, freq_noise_pct: float | None = None,
                shape_noise_pct: float | None = None, n_candidates: int = N_CANDIDATES, seed: int = 0, starts: int = 3,
-               workers: int = 1, n_modes: int | None = None) -> Plan:
+               workers: int = 1, n_modes: int | None = None, n_hits: int | None = None) -> Plan:
     """The next measurement after the calibration in ``cal_dir``: the poses that best separate what it left open.
 
     The first test's poses stay in the design (its rows count, its poses not in the budget); its
@@ -316,6 +357,8 @@ def plan_after(cal_dir, n_poses: int = 6, n_sensors: int | None = None, freq_noi
     n_modes : int, optional
         Modes the next test measures at each new pose (default: as many as the first test at most); the
         first test's poses count with the modes it measured.
+    n_hits : int, optional
+        For an FRF test: hammer hits at the sensors for the new poses.
 
     Returns
     -------
@@ -347,6 +390,7 @@ def plan_after(cal_dir, n_poses: int = 6, n_sensors: int | None = None, freq_noi
     if not test["shapes"]:
         shape_noise_pct = None
     _check(n_poses, 1 if n_sensors is None else n_sensors, freq_noise_pct, shape_noise_pct)
+    _check_hits(n_hits)
     base = model_from_dict(test["base_model"], f"{path}: test.base_model", elements_per_rod=PLAN_ELEMENTS)
     parameters, arm = base.parameters, getattr(base, "arm", None)
     first, first_sensors = _recorded_test(test, parameters)
@@ -378,13 +422,15 @@ def plan_after(cal_dir, n_poses: int = 6, n_sensors: int | None = None, freq_noi
                          starts=starts, seed=seed, fixed_sensors=None if n_sensors is not None else first_idx)
     plan = design_criteria(space, kept, sensor_pool, best["poses"], best["sensors"])
     first_test = design_criteria(space, kept, sensor_pool, [], first_idx)
-    settings = _settings(hypotheses, after=str(cal_dir), verdict=summary.get("verdict"), budget_poses=n_poses,
+    hits = None if not n_hits else _hits(space, kept, sensor_pool, best["poses"], best["sensors"], n_hits)
+    settings = _settings(hypotheses, after=str(cal_dir), budget_hits=n_hits, verdict=summary.get("verdict"),
+                         budget_poses=n_poses,
                          budget_sensors=n_sensors, freq_noise_pct=freq_noise_pct, shape_noise_pct=shape_noise_pct,
                          n_modes=n_modes, candidate_poses=len(pose_pool), candidate_sensors=len(sensor_pool),
                          first_test_poses=[p.name for p in first], seed=seed, starts=starts,
                          best_start=best["start"], seconds=time.perf_counter() - t0)
     return Plan([kept[p] for p in best["poses"]], [sensor_pool[s] for s in best["sensors"]], plan, first_test,
-                hypotheses, rejected, settings)
+                hypotheses, rejected, settings, hits)
 
 
 def _recorded_test(test: dict, parameters) -> tuple:

@@ -18,6 +18,8 @@ from .design import Plan, plan_test
 
 #: What ``plan`` writes in its folder.
 PLAN_OUTPUTS = ("poses.csv", "sensors.csv", "plan.json", "margins.png", "layout.png", "report.html")
+#: Written beside them for an FRF test (``--budget-hits``).
+HITS_OUTPUT = "hits.csv"
 
 
 def baseline_name(plan: Plan) -> str:
@@ -33,7 +35,8 @@ def plan_dict(plan: Plan) -> dict:
     gain = None
     if plan.default is not None and plan.default["margin"]:
         gain = plan.plan["margin"] / plan.default["margin"]
-    return jsonable({"plan": plan.plan, baseline_name(plan): plan.default, "gain": gain, "settings": plan.settings,
+    return jsonable({"plan": plan.plan, baseline_name(plan): plan.default, "gain": gain, "hits": plan.hits,
+                     "settings": plan.settings,
                       "rejected": plan.rejected, "poses": [p.as_row() for p in plan.poses],
                       "sensors": [{"sensor": s.name, "body": s.body, "s": s.s, "uvw": s.uvw} for s in plan.sensors]})
 
@@ -163,16 +166,29 @@ def write_plan(out, plan: Plan, model=None) -> list:
         write_poses(tmp / "poses.csv", plan.poses)
         write_sensors(tmp / "sensors.csv", plan.sensors)
         (tmp / "plan.json").write_text(json.dumps(plan_dict(plan), indent=1))
+        if plan.hits is not None:
+            write_hits(tmp / HITS_OUTPUT, plan.hits)
         for name, (_, png) in figures.items():
             (tmp / name).write_bytes(png)
         (tmp / "report.html").write_text(report_html(plan, figures))
-    return [out / name for name in PLAN_OUTPUTS]
+    return [out / name for name in PLAN_OUTPUTS + ((HITS_OUTPUT,) if plan.hits is not None else ())]
+
+
+def write_hits(path, hits: dict) -> None:
+    """``hits.csv``: ``hit,sensor,dir`` (dir x, y, z: world axes, as the FRF format's ref_dir 1, 2, 3)."""
+    import csv
+
+    with open(path, "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["hit", "sensor", "dir"])
+        for i, h in enumerate(hits["hits"], start=1):
+            w.writerow([f"h{i}", h["sensor"], h["dir"]])
 
 
 def plan_to_folder(out, model_path=None, families=None, n_poses: int | None = None, n_sensors: int | None = None,
                    freq_noise_pct: float | None = None, shape_noise_pct: float | None = 3.0, poses_csv=None,
                    sensors_csv=None, n_candidates: int | None = None, n_modes: int | None = None, seed: int = 0,
-                   workers: int = 1, after=None, frequencies_only: bool = False) -> Plan:
+                   workers: int = 1, after=None, frequencies_only: bool = False, n_hits: int | None = None) -> Plan:
     """``srrr-pin plan``: check the folder first, read the inputs, plan (after the calibration in ``after``,
     where given), write the folder."""
     from ..errors import SrrrPinError
@@ -181,7 +197,7 @@ def plan_to_folder(out, model_path=None, families=None, n_poses: int | None = No
     from ..io.poses import read_poses
     from .design import N_CANDIDATES, plan_after
 
-    check_output_folder(out, PLAN_OUTPUTS)
+    check_output_folder(out, PLAN_OUTPUTS + (HITS_OUTPUT,))
     n_candidates = N_CANDIDATES if n_candidates is None else n_candidates
     if after is not None:
         given = [flag for flag, v in (("--model", model_path), ("--families", families),
@@ -191,7 +207,7 @@ def plan_to_folder(out, model_path=None, families=None, n_poses: int | None = No
             raise SrrrPinError(f"--after plans from what the calibration recorded (its base model, families, "
                                f"test and rivals): {', '.join(given)} cannot be given with it")
         plan = plan_after(after, 6 if n_poses is None else n_poses, n_sensors, freq_noise_pct,
-                          shape_noise_pct, n_candidates, seed, workers=workers, n_modes=n_modes)
+                          shape_noise_pct, n_candidates, seed, workers=workers, n_modes=n_modes, n_hits=n_hits)
         write_plan(out, plan)
         return plan
     model = load_model(model_path) if model_path is not None else None
@@ -202,6 +218,6 @@ def plan_to_folder(out, model_path=None, families=None, n_poses: int | None = No
     plan = plan_test(model, families, 12 if n_poses is None else n_poses, 11 if n_sensors is None else n_sensors,
                      0.3 if freq_noise_pct is None else freq_noise_pct, None if frequencies_only else shape_noise_pct,
                      poses, sensors, n_candidates, 6 if n_modes is None else n_modes, seed, workers=workers,
-                     priors=priors)
+                     priors=priors, n_hits=n_hits)
     write_plan(out, plan)
     return plan

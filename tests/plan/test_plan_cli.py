@@ -19,14 +19,15 @@ BODIES = {"platform"} | {f"limb{i}.{r}" for i in range(1, 5) for r in ("AB", "BC
 def planned(tmp_path_factory):
     out = tmp_path_factory.mktemp("plan") / "plan"
     code = main(["plan", "--out", str(out), "--families", "payload", "material", "--budget-poses", "12",
-                 "--budget-sensors", "11", "--candidates", "6", "--modes", "4", "--freq-noise", "0.3"])
+                 "--budget-sensors", "11", "--candidates", "6", "--modes", "4", "--freq-noise", "0.3",
+                 "--budget-hits", "2"])
     assert code == 0
     return out
 
 
 def test_the_plan_folder_holds_a_test_for_the_lab_within_the_budget(planned):
-    assert sorted(p.name for p in planned.iterdir()) == ["layout.png", "margins.png", "plan.json", "poses.csv",
-                                                       "report.html", "sensors.csv"]
+    assert sorted(p.name for p in planned.iterdir()) == ["hits.csv", "layout.png", "margins.png", "plan.json",
+                                                       "poses.csv", "report.html", "sensors.csv"]
     poses = read_poses(planned / "poses.csv")  # reachable, in the spec's format
     sensors = read_sensors(planned / "sensors.csv")
     assert len(poses) == 12 and len(sensors) == 11
@@ -38,6 +39,24 @@ def test_the_plan_folder_holds_a_test_for_the_lab_within_the_budget(planned):
     assert plan["plan"]["worst_pair"] == ["payload", "material"] and plan["plan"]["automac_max"] <= 0.25
     assert set(plan["plan"]["parameter_std"]) == {"payload", "material"}
     assert "margin" in (planned / "report.html").read_text()
+
+
+def test_the_hammer_hits_excite_every_planned_mode(planned):
+    """Two hits at the planned sensors: every mode of every planned pose excited, better than the bundled hammer
+    test's single hit (p1 +z) excites the default design's."""
+    import csv
+
+    plan = json.loads((planned / "plan.json").read_text())
+    hits = plan["hits"]
+    with open(planned / "hits.csv") as fh:
+        rows = list(csv.DictReader(fh))
+    assert [(r["sensor"], r["dir"]) for r in rows] == [(h["sensor"], h["dir"]) for h in hits["hits"]]
+    assert len(rows) == 2 and {r["sensor"] for r in rows} <= set(plan["plan"]["sensors"])
+    assert {r["dir"] for r in rows} <= {"x", "y", "z"}
+    assert hits["weakest"]["pose"] in plan["plan"]["poses"] and 1 <= hits["weakest"]["mode"] <= 4
+    assert hits["weakest"]["participation"] > 0.1, hits  # seen: 0.21 (E07 mode 2); p1 +z: 0.0014 (E10 mode 3)
+    assert hits["default"]["hits"] == [{"sensor": "p1", "dir": "z"}]
+    assert hits["weakest"]["participation"] > hits["default"]["weakest"]["participation"], hits
 
 
 def test_the_plan_is_never_worse_than_the_default_design_that_its_budget_holds(planned):
@@ -56,7 +75,8 @@ def test_bad_plan_input_is_one_line_and_exit_2(tmp_path, capsys):
     for args, message in ((["--families", "payload", "point_mass"], "sensors' own mass"),
                           (["--families", "payload"], "at least two families"),
                           (["--budget-poses", "0"], "at least one pose and one sensor"),
-                          (["--freq-noise", "0"], "noise levels must be positive")):
+                          (["--freq-noise", "0"], "noise levels must be positive"),
+                          (["--budget-hits", "0"], "--budget-hits must be >= 1")):
         assert main(["plan", "--out", str(out), *args]) == 2, args
         err = capsys.readouterr().err
         assert message in err and "Traceback" not in err, err

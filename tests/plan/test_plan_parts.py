@@ -197,3 +197,30 @@ def test_after_a_calibration_the_hypotheses_are_its_answer_and_its_rivals_or_wha
     with_all = after_hypotheses({**summary, "rivals": [], "test": {"families": ["joint_compliance", "payload"]}},
                                 library)
     assert [h.name for h in with_all] == ["joint_compliance A (all limbs)", "joint_compliance A (all limbs) + payload"]
+
+
+def test_hammer_hits_excite_every_mode_and_avoid_its_nodes():
+    """Two modes, three sensors: mode 1 has a node at sensor 0 (z), mode 2 at sensor 2 (z); only x at sensor 1
+    moves both.  One hit: sensor 1 along x; the participation is the shape over its largest entry."""
+    from srrr_pin.plan.hits import choose_hits, hit_summary, participation
+
+    shapes = np.zeros((1, 2, 3, 3))  # (poses, modes, sensors, xyz)
+    shapes[0, 0, :, 2] = [0.0, 0.5, -1.0]
+    shapes[0, 0, 1, 0] = 0.6
+    shapes[0, 1, :, 2] = [2.0, 0.4, 0.0]
+    shapes[0, 1, 1, 0] = -1.2
+    part = participation(shapes)
+    assert part.shape == (1, 2, 9) and part[0, 0, 8] == 1.0 and part[0, 1, 2] == 1.0
+    assert part[0, 0, 3] == pytest.approx(0.6) and part[0, 1, 3] == pytest.approx(0.6)
+    one = choose_hits(part, 1)
+    assert one == [3]  # sensor 1, x: 0.6 of both modes' largest entries; z at sensor 0 or 2 misses a mode
+    two = choose_hits(part, 2)
+    assert two[0] == 3 and two[1] in (2, 8)  # then the best single hit of the weaker mode
+    from srrr_pin.io.measured import Sensor
+
+    sensors = [Sensor(f"s{i}", "platform", None, (0.0, 0.0, 0.0)) for i in range(3)]
+    summary = hit_summary(part, one, sensors, [named_pose("paper1")])
+    assert summary["hits"] == [{"sensor": "s1", "dir": "x"}]
+    assert summary["weakest"]["participation"] == pytest.approx(0.6)
+    at_a_node = hit_summary(part, [2], sensors, [named_pose("paper1")])  # z at sensor 0: mode 1's node
+    assert at_a_node["weakest"] == {"pose": "paper1", "mode": 1, "participation": 0.0}

@@ -39,7 +39,8 @@ def candidates_table(result: CalibrationResult) -> list:
                      "cv_freq_rms_pct": f.cv.freq_rms_pct, "cv_mac_mean": f.cv.mac_mean, "cv_score": f.cv_score,
                      "bic": f.bic, "train_freq_rms_pct": f.train.freq_rms_pct,
                      "screen": result.screening[step - 1].get(new.name) if isinstance(step, int) else None,
-                     "at_bounds": f.at_bounds, "implausible": f.implausible, "fitted": True})
+                     "at_bounds": f.at_bounds, "implausible": f.implausible, "fitted": True,
+                     "candidates": [c.name for c in f.spec.candidates], "x": list(f.x)})
     for step, scores in enumerate(result.screening, start=1):
         for cand in result.library:
             if (step, cand.name) in fitted:

@@ -294,15 +294,23 @@ def _check_hits(n_hits) -> None:
         raise SrrrPinError(f"--budget-hits must be >= 1, got {n_hits}")
 
 
+#: Closest rivals ``plan --after`` takes from a calibration's fits where it named none.
+CLOSEST = 2
+
+
 def after_hypotheses(summary: dict, library) -> list:
     """What a calibration left open (its summary.json), as hypotheses at their fitted values.
 
-    Its answer and its rivals; where it named no rival (``explained`` without one, or ``not
-    explained``), its answer and its answer with each other family of its library added at that
-    family's reference values (:func:`~srrr_pin.plan.sensitivity.reference_values`): the effects a
-    next test should be able to see beside it, or to tell apart from each other.
+    Its answer and its rivals.  Where it named no rival (``explained`` without one, or ``not
+    explained``): its answer; the :data:`CLOSEST` best cross-validated plausible fits of its search
+    that are not nested with it (the same physics more or less: :func:`~srrr_pin.calibration.rivals.footprint`);
+    its answer with each other family of its library added at that family's reference values
+    (:func:`~srrr_pin.plan.sensitivity.reference_values`): the effects a next test should be able to see
+    beside it; and, where the answer has two families or more, each of them swapped for each other
+    family (the drives + material answer against drives + payload): the physics a proxy may stand for.
     """
     from ..calibration.candidates import Spec
+    from ..calibration.rivals import footprint
     from .sensitivity import Hypothesis, pictured_candidates, prior_precision, reference_values
 
     by_name = {c.name: c for c in library}
@@ -320,20 +328,45 @@ def after_hypotheses(summary: dict, library) -> list:
     if summary.get("rivals"):
         out += [hypothesis(r["name"], r["candidates"], r["x"]) for r in summary["rivals"]]
         return out
+    chosen = footprint(selected.spec)
+    for row in summary.get("candidates", []):
+        if len(out) > CLOSEST or not row.get("fitted") or row.get("implausible") or not row.get("candidates"):
+            continue
+        h = hypothesis(row["name"], row["candidates"], row["x"])
+        own = footprint(h.spec)
+        if own and not (own <= chosen or own >= chosen) and all(o.name != h.name for o in out):
+            out.append(h)
     families = [f for f in summary["test"]["families"] if f not in NOT_PLANNED and f not in selected.spec.families]
     pictured = pictured_candidates(library)
-    for family in families:
-        spec = selected.spec
+
+    def with_family(kept: Hypothesis, family: str, name: str):
+        spec = kept.spec
         for c in pictured:
             if c.family == family and not conflicts(spec, c):
                 spec = spec.plus(c)
-        added = Spec(spec.candidates[len(selected.spec.candidates):])
-        if not added.candidates:
+        added = Spec(spec.candidates[len(kept.spec.candidates):])
+        if added.candidates:
+            z = np.concatenate([kept.z_ref, reference_values(added)])
+            out.append(Hypothesis(name, spec, z, prior_precision(spec)))
+
+    for family in families:  # what a next test should see beside the answer
+        with_family(selected, family, f"{selected.name} + {family}" if selected.spec.candidates else family)
+    for gone in selected.spec.families:  # each of its families swapped for each other one: a proxy's physics
+        keep = [i for i, c in enumerate(selected.spec.candidates) if c.family != gone]
+        if not keep:
             continue
-        z = np.concatenate([selected.z_ref, reference_values(added)])
-        out.append(Hypothesis(f"{selected.name} + {family}" if selected.spec.candidates else family, spec, z,
-                              prior_precision(spec)))
+        spec = Spec(tuple(selected.spec.candidates[i] for i in keep))
+        rest = Hypothesis("", spec, np.concatenate([selected.z_ref[_param_slice(selected.spec, i)] for i in keep]),
+                          prior_precision(spec))
+        for family in families:
+            with_family(rest, family, f"{spec.name} + {family} (for {gone})")
     return out
+
+
+def _param_slice(spec, i: int) -> slice:
+    """The parameters of ``spec``'s i-th candidate in its parameter vector."""
+    start = sum(len(c.params) for c in spec.candidates[:i])
+    return slice(start, start + len(spec.candidates[i].params))
 
 
 def plan_after(cal_dir, n_poses: int = 6, n_sensors: int | None = None, freq_noise_pct: float | None = None,

@@ -6,6 +6,7 @@ from __future__ import annotations
 import base64
 import html
 import json
+import textwrap
 from pathlib import Path
 
 import numpy as np
@@ -41,31 +42,50 @@ def plan_dict(plan: Plan) -> dict:
                       "sensors": [{"sensor": s.name, "body": s.body, "s": s.s, "uvw": s.uvw} for s in plan.sensors]})
 
 
+#: Pairs drawn at most in margins.png (the worst first; plan.json has every pair).
+DRAWN_PAIRS = 15
+#: Hypothesis names longer than this are drawn as H1, H2, ... with a key under the chart.
+SHORT_NAME = 40
+
+
 def margins_figure(plan: Plan):
-    """Each rival pair's margin (noise units), the default design against the plan."""
+    """Each rival pair's margin (noise units), the default design (or the first test) against the plan."""
     import matplotlib
     import matplotlib.ticker
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    pairs = [tuple(r["pair"]) for r in plan.plan["pairs"]]
+    pairs = [tuple(r["pair"]) for r in plan.plan["pairs"]][:DRAWN_PAIRS]
     planned = {tuple(r["pair"]): r["margin"] for r in plan.plan["pairs"]}
     default = {tuple(r["pair"]): r["margin"] for r in plan.default["pairs"]} if plan.default else {}
-    fig, ax = plt.subplots(figsize=(8, 0.35 * len(pairs) + 1.4), layout="constrained")
+    names = [h.name for h in plan.hypotheses]
+    keyed = any(len(n) > SHORT_NAME for n in names)
+    short = {n: (f"H{i}" if keyed else n) for i, n in enumerate(names, start=1)}
+    key = [textwrap.fill(f"H{i}: {n}", 120, subsequent_indent="    ") for i, n in enumerate(names, start=1)] \
+        if keyed else []
+    key_lines = sum(k.count("\n") + 1 for k in key)
+    fig = plt.figure(figsize=(9, 0.32 * len(pairs) + 1.6 + 0.16 * key_lines))
+    top = 0.32 * len(pairs) + 1.2
+    height = top + 0.4 + 0.16 * key_lines
+    left = 0.15 if keyed else 0.3
+    ax = fig.add_axes((left, (0.16 * key_lines + 0.5) / height, 0.96 - left, (0.32 * len(pairs) + 0.2) / height))
     y = np.arange(len(pairs))
     if default:
         ax.barh(y + 0.2, [default[p] for p in pairs], 0.4, color="#999",
                 label="the first test" if baseline_name(plan) == "first_test" else "default design")
     ax.barh(y - 0.2, [planned[p] for p in pairs], 0.4, color="#48c", label="plan")
     ax.set_yticks(y)
-    ax.set_yticklabels([" vs ".join(p) for p in pairs], fontsize=8)
+    ax.set_yticklabels([f"{short[a]} vs {short[b]}" for a, b in pairs], fontsize=8)
     ax.invert_yaxis()
     ax.set_xscale("log")
     ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
     ax.set_xlabel("margin: what the better-fitting rival leaves unexplained (noise standard deviations)")
-    ax.set_title("How far apart the test holds each pair of rival effects")
+    ax.set_title("How far apart the test holds each pair of rival effects"
+                 + (f" (the {len(pairs)} closest of {len(planned)})" if len(planned) > len(pairs) else ""))
     ax.legend(fontsize=8)
+    if key:
+        fig.text(0.02, 0.02, "\n".join(key), fontsize=6.5, va="bottom", family="monospace")
     return fig
 
 

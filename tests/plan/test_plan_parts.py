@@ -197,6 +197,17 @@ def test_after_a_calibration_the_hypotheses_are_its_answer_and_its_rivals_or_wha
     with_all = after_hypotheses({**summary, "rivals": [], "test": {"families": ["joint_compliance", "payload"]}},
                                 library)
     assert [h.name for h in with_all] == ["joint_compliance A (all limbs)", "joint_compliance A (all limbs) + payload"]
+    # an answer of two families: each swapped for each other family, the physics a proxy may stand for
+    two = {"name": "joint_compliance A (all limbs) + material", "x": [2e5, 0.95, 0.97],
+           "candidates": ["joint_compliance A (all limbs)", "material"]}
+    hyps = after_hypotheses({"selected_spec": two, "rivals": [], "test": {"families": ["joint_compliance",
+                                                                                       "payload", "material"]}},
+                            library)
+    names = [h.name for h in hyps]
+    assert "joint_compliance A (all limbs) + payload (for material)" in names
+    assert "material + payload (for joint_compliance)" in names
+    swap = hyps[names.index("joint_compliance A (all limbs) + payload (for material)")]
+    assert np.allclose(swap.spec.to_x(swap.z_ref), [2e5, 1.0, 0.0, 0.0, 0.05])  # the drive kept, the payload added
 
 
 def test_hammer_hits_excite_every_mode_and_avoid_its_nodes():

@@ -42,6 +42,11 @@ def test_every_family_of_the_table_has_candidates_with_its_bounds(ur5):
         cands = [c for c in library if c.family == family.name]
         if family.name == "arm_joint_compliance":  # each joint's k has its own bounds (checked below)
             cands = [c for c in cands if c.scope == "global"]
+        if family.name == "payload":  # its mass alone first (the table's first strength), then the whole payload
+            mass, whole = cands
+            assert mass.name == "payload (mass only)" and mass.params == family.strengths[:1]
+            assert mass.template.offset == tuple(p.start for p in family.strengths[1:])  # at the start offset
+            cands = [whole]
         assert cands and all(c.params == family.strengths for c in cands)
         for c in cands:  # the template is the record (or records) at the start values
             for t in (c.template if isinstance(c.template, tuple) else (c.template,)):
@@ -54,8 +59,9 @@ def test_every_family_of_the_table_has_candidates_with_its_bounds(ur5):
 
 def test_the_site_counts_follow_the_spec():
     counts = {f: sum(c.family == f for c in candidate_library([f])) for f in FAMILIES}
-    # per joint A, B, C: all limbs + each of 4; per foot: all + 4; per rod AB, BC, CD: all + 4; robot: 1
-    assert counts == {"joint_compliance": 15, "joint_mass": 15, "foot_compliance": 5, "payload": 1,
+    # per joint A, B, C: all limbs + each of 4; per foot: all + 4; per rod AB, BC, CD: all + 4; robot: 1; the
+    # payload: its mass alone, and the whole payload
+    assert counts == {"joint_compliance": 15, "joint_mass": 15, "foot_compliance": 5, "payload": 2,
                       "rod_stiffness": 15, "point_mass": 0, "platform_compliance": 1, "material": 1,
                       "arm_joint_compliance": 0}
     # point_mass: only with sensors; arm_joint_compliance: only with an arm

@@ -115,7 +115,12 @@ def _rejection(pose, reason: str, layout: str) -> dict:
             "reason": reason}
 
 
-def _check(n_poses: int, n_sensors: int, freq_noise_pct: float, shape_noise_pct) -> None:
+def _check(n_poses: int, n_sensors: int, freq_noise_pct: float, shape_noise_pct, n_modes=None, n_candidates=0,
+           workers=1) -> None:
+    """The plan's options, before any work: one line naming the option."""
+    for flag, value, least in (("--modes", n_modes, 1), ("--candidates", n_candidates, 0), ("--workers", workers, 1)):
+        if value is not None and value < least:
+            raise SrrrPinError(f"{flag} must be >= {least}, got {value}")
     if n_poses < 1 or n_sensors < 1:
         raise SrrrPinError(f"the budget needs at least one pose and one sensor, got {n_poses} and {n_sensors}")
     if not freq_noise_pct > 0 or (shape_noise_pct is not None and not shape_noise_pct > 0):
@@ -253,7 +258,7 @@ def plan_test(model=None, families=None, n_poses: int = 12, n_sensors: int = 11,
         A budget below 1, a noise level not positive, fewer than two families, or too few plannable poses.
     """
     t0 = time.perf_counter()
-    _check(n_poses, n_sensors, freq_noise_pct, shape_noise_pct)
+    _check(n_poses, n_sensors, freq_noise_pct, shape_noise_pct, n_modes, n_candidates, workers)
     _check_hits(n_hits)
     parameters = None if model is None else model.parameters
     base_effects = () if model is None else tuple(model.effects)
@@ -422,7 +427,8 @@ def plan_after(cal_dir, n_poses: int = 6, n_sensors: int | None = None, freq_noi
         shape_noise_pct = 3.0
     if not test["shapes"]:
         shape_noise_pct = None
-    _check(n_poses, 1 if n_sensors is None else n_sensors, freq_noise_pct, shape_noise_pct)
+    _check(n_poses, 1 if n_sensors is None else n_sensors, freq_noise_pct, shape_noise_pct, n_modes, n_candidates,
+           workers)
     _check_hits(n_hits)
     base = model_from_dict(test["base_model"], f"{path}: test.base_model", elements_per_rod=PLAN_ELEMENTS)
     parameters, arm = base.parameters, getattr(base, "arm", None)

@@ -76,7 +76,10 @@ def test_bad_plan_input_is_one_line_and_exit_2(tmp_path, capsys):
                           (["--families", "payload"], "at least two families"),
                           (["--budget-poses", "0"], "at least one pose and one sensor"),
                           (["--freq-noise", "0"], "noise levels must be positive"),
-                          (["--budget-hits", "0"], "--budget-hits must be >= 1")):
+                          (["--budget-hits", "0"], "--budget-hits must be >= 1"),
+                          (["--modes", "0"], "--modes must be >= 1, got 0"),
+                          (["--candidates", "-1"], "--candidates must be >= 0, got -1"),
+                          (["--workers", "0"], "--workers must be >= 1, got 0")):
         assert main(["plan", "--out", str(out), *args]) == 2, args
         err = capsys.readouterr().err
         assert message in err and "Traceback" not in err, err

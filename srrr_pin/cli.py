@@ -11,7 +11,7 @@ import sys
 import warnings
 from pathlib import Path
 
-from .errors import ImplausibleInertiaWarning, MechanismWarning, SrrrPinError
+from .errors import ImplausibleInertiaWarning, MechanismWarning, OddValueWarning, SrrrPinError
 
 
 def _add_model_options(p: argparse.ArgumentParser) -> None:
@@ -22,6 +22,33 @@ def _add_model_options(p: argparse.ArgumentParser) -> None:
                         "or the paper's Eqs. 11-13")
     p.add_argument("--model", type=Path, default=None, metavar="FILE.json",
                    help="model file: parameters, elements_per_rod, effects")
+
+
+def _add_force(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--force", action="store_true",
+                   help="replace an existing --out folder that srrr-pin did not write (never an input)")
+    p.set_defaults(out_is_folder=True)
+
+
+def check_inputs_and_outputs(args) -> None:
+    """The one rule of every command: no output is, lies inside, or (a folder) holds one of its inputs.
+
+    The inputs are every path argument but ``--out`` (symlinks resolved: :func:`check_not_an_input`).
+    """
+    from .io.outputs import check_not_an_input
+
+    out = getattr(args, "out", None)
+    if out is None:
+        return
+    inputs = []
+    for name, value in vars(args).items():
+        values = value if isinstance(value, (list, tuple)) else [value]
+        inputs += [(_option_name(name), v) for v in values if isinstance(v, Path) and name != "out"]
+    check_not_an_input(out, inputs, folder=getattr(args, "out_is_folder", False))
+
+
+def _option_name(dest: str) -> str:
+    return dest.upper() if dest in ("data_dir", "spec") else "--" + dest.replace("_", "-")
 
 
 def model_from_args(args):
@@ -154,7 +181,8 @@ def cmd_calibrate(args) -> int:
                            shape_noise=args.shape_noise,
                            workers=args.workers, base=args.model, band=args.band,
                            leave_out_nodes=args.leave_out_nodes,
-                           identification_pictures=not args.no_identification_pictures, progress=not args.quiet)
+                           identification_pictures=not args.no_identification_pictures, progress=not args.quiet,
+                           force=args.force, source=args.source)
     if run.identified is not None:
         n = sum(len(m.freq_hz) for m in run.identified.modes.values())
         print(f"identified {n} modes at {len(run.identified.poses)} poses from the FRFs of {args.data_dir} "
@@ -179,7 +207,7 @@ def cmd_identify(args) -> int:
     from .identification import identify_into
 
     measured, report, written = identify_into(args.data_dir, args.out, args.band, args.leave_out_nodes,
-                                              pictures=not args.no_pictures)
+                                              pictures=not args.no_pictures, force=args.force)
     n = sum(len(m.freq_hz) for m in measured.modes.values())
     print(f"identified {n} modes at {len(measured.poses)} poses ({len(report.skipped)} skipped); wrote {args.out}/ "
           f"(modes.csv with damping_ratio, identification.json, {len(written['pictures'])} pictures)")
@@ -196,7 +224,7 @@ def cmd_frf(args) -> int:
     ref = parse_reference(args.ref)
     model = model_from_args(args)
     run = frf_at_pose(model, ref, args.sensors, args.out, pose=args.pose, poses=args.poses, band=args.band,
-                      lines=args.lines, inputs=(args.model,))
+                      lines=args.lines, inputs=(("--model", args.model),))
     pred, (lo, hi) = run.pred, run.band
     inside = [f for f in pred.mode_freq_hz if lo <= f <= hi]
     print(f"wrote {args.out} ({len(pred.channels)} channels x {args.lines} lines, {lo:g}-{hi:g} Hz, hammer at "
@@ -215,7 +243,8 @@ def cmd_validate(args) -> int:
 
     model = make_model(args.model)
     note_undamped(model, "validate (frequency errors)")
-    run = validate_model(model, args.poses, args.modes, args.out, args.frf, args.sensors, args.ref, args.band)
+    run = validate_model(model, args.poses, args.modes, args.out, args.frf, args.sensors, args.ref, args.band,
+                         force=args.force)
     for label, m in run.rows.items():
         print(f"{label:8s} frequency error on {len(run.poses)} poses ({m.n_f} modes): RMS {m.freq_rms_pct:.3f} %, "
               f"max {m.freq_max_pct:.3f} %")
@@ -234,7 +263,7 @@ def cmd_plan(args) -> int:
     plan = plan_to_folder(args.out, args.model, args.families, args.budget_poses, args.budget_sensors,
                           args.freq_noise, args.shape_noise, args.candidate_poses, args.candidate_sensors,
                           args.candidates, args.modes, args.seed, args.workers, after=args.after,
-                          frequencies_only=args.frequencies_only, n_hits=args.budget_hits)
+                          frequencies_only=args.frequencies_only, n_hits=args.budget_hits, force=args.force)
     after = plan.settings.get("after")
     for label, c in (("first test" if after else "default", plan.default), ("plan", plan.plan)):
         if c is not None:
@@ -259,7 +288,7 @@ def cmd_map(args) -> int:
     model = model_from_args(args)
     note_undamped(model, "map")
     wmap, paths = workspace_map(model, args.out, args.pose, args.xy_range, args.z, args.modes, exact=args.exact,
-                                rod_modes=args.rod_modes, quantity=args.quantity, progress=True)
+                                rod_modes=args.rod_modes, quantity=args.quantity, progress=True, force=args.force)
     n = wmap.freq_hz.shape[0] * wmap.freq_hz.shape[1]
     print(f"wrote {paths[0]} and {len(paths) - 1} picture{'s' if len(paths) > 2 else ''} ({n} poses, "
           f"{wmap.method} path, {1e3 * wmap.seconds / n:.2f} ms/pose)", file=sys.stderr)
@@ -293,7 +322,7 @@ def cmd_sweep(args) -> int:
     from .studies.sweep import sweep_to_folder
 
     result, paths = sweep_to_folder(args.spec, args.out, "serial" if args.serial else args.scheduler,
-                                    workers=args.workers, progress=True)
+                                    workers=args.workers, progress=True, force=args.force)
     print(f"wrote {paths[0]} and {paths[1]} ({len(result.designs)} designs on {result.scheduler}, "
           f"{result.seconds:.2f} s)", file=sys.stderr)
     print(f"{'design':40s} {'status':>7s} {'poses':>6s}  f1 min .. max (Hz)")
@@ -365,6 +394,10 @@ def build_parser() -> argparse.ArgumentParser:
     _add_identify_options(p, "FRF folder: ")
     p.add_argument("--no-identification-pictures", action="store_true",
                    help="FRF folder: leave the stabilisation and FRF pictures out of OUT_DIR/identification/")
+    p.add_argument("--from", dest="source", choices=("frf", "modes"), default=None,
+                   help="what to calibrate on where DATA_DIR holds both FRFs (frf/) and modes (modes.csv or "
+                        "modes/): refused without it")
+    _add_force(p)
     p.set_defaults(func=cmd_calibrate)
 
     p = sub.add_parser("identify", help="identify modes (frequency, damping, shapes) from an FRF folder (UFF 58)",
@@ -378,6 +411,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="the measured-data folder to write (replaced whole)")
     _add_identify_options(p, "")
     p.add_argument("--no-pictures", action="store_true", help="leave the PNG pictures out")
+    _add_force(p)
     p.set_defaults(func=cmd_identify)
 
     p = sub.add_parser("frf", help="predicted accelerance FRFs of a damped model at a pose (CSV or UFF 58)",
@@ -419,6 +453,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--band", type=float, nargs=2, default=None, metavar=("LO", "HI"),
                    help="FRF band in Hz (default: --frf's whole axis, or 0.5 x the lowest to 1.1 x the highest "
                         "frequency of --modes)")
+    _add_force(p)
     p.set_defaults(func=cmd_validate)
 
     p = sub.add_parser("paper", help="the paper's Table 2 side by side with ours and OpenSeesPy")
@@ -497,6 +532,7 @@ def build_parser() -> argparse.ArgumentParser:
                         "that best separate its answer from its rivals (or from its answer plus each other "
                         "family, where it named none); poses.csv holds the new poses only")
     p.add_argument("--workers", type=int, default=1, help="worker processes (default 1)")
+    _add_force(p)
     p.set_defaults(func=cmd_plan)
 
     p = sub.add_parser("map", help="workspace map of the natural frequencies (paper Fig. 8)")
@@ -515,6 +551,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="what to map: the natural frequencies (default), or the hybrid robot's tool compliance "
                         "along the tool frame's z (m/N; needs a model with an arm; writes DIR/map.csv and "
                         "DIR/tool_compliance_z.png)")
+    _add_force(p)
     p.set_defaults(func=cmd_map)
 
     p = sub.add_parser("reductions", help="the paper's Table 3: SIM, Guyan, Kuhar, Craig-Bampton vs exact")
@@ -533,6 +570,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="address of a running dask scheduler (default: a LocalCluster on this machine)")
     g.add_argument("--serial", action="store_true", help="no Dask: solve the designs one after another here")
     p.add_argument("--workers", type=int, default=2, help="LocalCluster workers (default 2)")
+    _add_force(p)
     p.set_defaults(func=cmd_sweep)
     return parser
 
@@ -558,7 +596,7 @@ def _join_negative_values(argv: list) -> list:
 
 def _show_warning(message, category, filename, lineno, file=None, line=None, _default=warnings.showwarning):
     """The library's own warnings as one line each on stderr; any other as Python shows it."""
-    if issubclass(category, (MechanismWarning, ImplausibleInertiaWarning)):
+    if issubclass(category, (MechanismWarning, ImplausibleInertiaWarning, OddValueWarning)):
         print(f"srrr-pin: warning: {message}", file=sys.stderr)
     else:
         _default(message, category, filename, lineno, file, line)
@@ -571,10 +609,16 @@ def main(argv=None) -> int:
         with warnings.catch_warnings():
             warnings.simplefilter("default", MechanismWarning)  # each distinct warning once per run
             warnings.simplefilter("default", ImplausibleInertiaWarning)
+            warnings.simplefilter("default", OddValueWarning)
             warnings.showwarning = _show_warning
+            check_inputs_and_outputs(args)
             return args.func(args)
     except SrrrPinError as exc:
         print(f"srrr-pin: error: {exc}", file=sys.stderr)
+        return 2
+    except MemoryError:  # a need no estimate foresaw: outputs are written whole or not at all
+        print("srrr-pin: error: out of memory (the machine's, or the limit of ulimit -v); nothing was written",
+              file=sys.stderr)
         return 2
     except KeyboardInterrupt:  # outputs are written whole or not at all, worker processes are ended
         print("srrr-pin: interrupted; nothing was written", file=sys.stderr)

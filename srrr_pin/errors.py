@@ -101,6 +101,11 @@ class IdentificationError(SrrrPinError):
         self.pose = pose
 
 
+class OddValueWarning(UserWarning):
+    """A model-file value inside its physical range but odd for this robot (a steel-stiff aluminium), or a
+    solution whose round-off error is large (:mod:`srrr_pin.core.ranges`): the value is used as given."""
+
+
 class ImplausibleInertiaWarning(UserWarning):
     """A URDF link inertia that no rigid body of its size can have (the values are used as shipped)."""
 

@@ -60,8 +60,8 @@ def test_identify_writes_pictures_and_replaces_its_own_folder(tmp_path):
     args = ["identify", str(data), "--out", str(out), "--band", *BAND]
     assert main(args) == 0
     names = sorted(x.name for x in out.iterdir())
-    assert names == ["frf_P02.png", "identification.json", "modes.csv", "poses.csv", "sensors.csv", "shapes.csv",
-                     "stabilisation_P02.png"]
+    assert names == [".srrr-pin-result.json", "frf_P02.png", "identification.json", "modes.csv", "poses.csv",
+                     "sensors.csv", "shapes.csv", "stabilisation_P02.png"]  # the manifest: srrr-pin wrote it
     assert "damping_ratio" in (out / "modes.csv").read_text().splitlines()[0]
     assert main(args + ["--no-pictures"]) == 0  # a former result is replaced whole
     assert not list(out.glob("*.png"))

@@ -140,11 +140,16 @@ class ArmSpec:
         if not isinstance(self.robot, str) or not self.robot:
             raise ModelFileError(f"arm.robot: must be a name ({', '.join(ARMS)}) or a URDF path, got {self.robot!r}")
         object.__setattr__(self, "q_deg", _numbers(self.q_deg, "arm.q_deg", ARM_JOINTS, "deg"))
+        from ..core.ranges import ARM_JOINT_K, OFFSET
+
         object.__setattr__(self, "mount", _numbers(self.mount, "arm.mount", 3, "m"))
+        for i, v in enumerate(self.mount):
+            OFFSET.check(v, f"arm.mount[{i}]")
         k = _numbers(self.joint_stiffness, "arm.joint_stiffness", ARM_JOINTS, "N m/rad")
         for j, v in enumerate(k):
             if v <= 0:
                 raise ModelFileError(f"arm.joint_stiffness[{j}]: must be positive (N m/rad), got {v!r}")
+            ARM_JOINT_K.check(v, f"arm.joint_stiffness[{j}]")
         object.__setattr__(self, "joint_stiffness", k)
         if self.tool is not None and not isinstance(self.tool, str):
             raise ModelFileError(f"arm.tool: must be a frame name, got {self.tool!r}")

@@ -9,11 +9,13 @@ aside (:func:`find_unpaired`) and, after the search, compared with the calibrate
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 from threadpoolctl import threadpool_limits
 
 from ..core.effects import validate_effects
+from ..core.model import check_arm_poses
 from ..core.parameters import Parameters
 from ..correlation.pairing import UNPAIRED_MAC, group_macs, model_groups, unpaired_modes
 from ..errors import DataFormatError, ModelFileError, SrrrPinError
@@ -74,6 +76,7 @@ def check_arguments(measured, n_folds: int, parameters, base, families) -> tuple
             raise SrrrPinError("calibrate: give the nominal parameters or a base model, not both")
         parameters = base.parameters
     base = Base.of(base)
+    check_arm_poses(base, measured.poses, "" if measured.path is None else str(Path(measured.path) / "poses.csv"))
     if families is not None and "arm_joint_compliance" in families and base.arm is None:
         raise SrrrPinError("family arm_joint_compliance: the model has no arm; give a base model with an 'arm' "
                            "object (calibrate --model BASE.json)")

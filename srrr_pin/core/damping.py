@@ -145,7 +145,12 @@ def _law_from_dict(kind: str, value, where: str):
     if kind == "rayleigh":
         if not isinstance(value, dict) or set(value) - {"alpha", "beta"} or not value:
             raise ModelFileError(f"{where}: must be an object with keys alpha (1/s) and beta (s), got {value!r}")
+        from .ranges import RAYLEIGH_ALPHA, RAYLEIGH_BETA
+
         d = Rayleigh(_number(value.get("alpha", 0.0), "alpha", where), _number(value.get("beta", 0.0), "beta", where))
+        for key, rng in (("alpha", RAYLEIGH_ALPHA), ("beta", RAYLEIGH_BETA)):
+            rng.check(getattr(d, key), f"{where}.{key}")
+            rng.warn_if_odd(getattr(d, key), f"{where}.{key}", stacklevel=5)
         if d.alpha == 0 and d.beta == 0:
             raise ModelFileError(f"{where}: alpha and beta are both 0 (no damping): leave 'damping' out instead")
         return d
@@ -176,6 +181,10 @@ def dampers_from_list(value, where: str = "joint_dampers") -> tuple:
         c = _number(d["c"], "c (N m s/rad)", at)
         if c == 0:
             raise ModelFileError(f"{at}: c = 0 is no damper: leave it out")
+        from .ranges import JOINT_C
+
+        JOINT_C.check(c, f"{at}.c")
+        JOINT_C.warn_if_odd(c, f"{at}.c", stacklevel=5)
         damper = JointDamper(d["joint"], c, limb if limb == "all" else int(limb))
         for lb in damper.limbs():
             if (lb, damper.joint) in seen:

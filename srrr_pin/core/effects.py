@@ -44,6 +44,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from ..errors import ModelFileError
+from . import ranges
 from .coordinates import LocalMap, platform_point_map, rigid_block, rigid_map, selection
 from .parameters import JOINT_NAMES, LIMBS, ROD_NAMES
 from .plate import condensed_plate
@@ -61,6 +62,7 @@ class _Checked:
             if not required and getattr(self, key) is None:  # an optional field left out
                 continue
             value = _check(kind, getattr(self, key), f"{self.family}.{key}")
+            _check_range(self.family, key, value, f"{self.family}.{key}")
             object.__setattr__(self, key, value)
 
 
@@ -312,6 +314,9 @@ class Family:
         at every sensor, or on the hybrid robot's arm (all six joints, or one).
     meaning : str
         One line for the docs.
+    ranges : dict
+        key -> :class:`~srrr_pin.core.ranges.Range`: the legal values of a numeric key (an error beyond them,
+        wherever the record is made) and its usual ones (a warning where a model file gives an odd one).
     """
 
     name: str
@@ -320,6 +325,7 @@ class Family:
     strengths: tuple
     site: str
     meaning: str
+    ranges: dict = field(default_factory=dict, hash=False, compare=False)
 
     def template(self, **site) -> object:
         """The effect record at ``site`` (joint, limb, rod) with every strength at its start value."""
@@ -364,52 +370,57 @@ FAMILY_TABLE = (
     Family("joint_compliance", JointCompliance,
            {"joint": (True, "joint"), "limb": (False, "limb"), "k": (True, "nonneg")},
            (Strength("k", *K_JOINT, sign=-1, neutral=K_JOINT[2], weak=K_WEAK_JOINT),),
-           "joint", "torsional spring k (N m/rad) about the axis of joint A, B or C"),
+           "joint", "torsional spring k (N m/rad) about the axis of joint A, B or C", {"k": ranges.JOINT_K}),
     Family("joint_mass", JointMass,
            {"joint": (True, "joint"), "limb": (False, "limb"), "m": (True, "nonneg"), "I": (False, "nonneg")},
            (Strength("m", *MASS, sign=1, neutral=MASS[1], weak=M_WEAK),
             Strength("I", *INERTIA, sign=1, neutral=INERTIA[1], weak=I_WEAK)),
-           "joint", "rigid mass m (kg) with isotropic rotary inertia I (kg m^2) at joint A, B or C"),
+           "joint", "rigid mass m (kg) with isotropic rotary inertia I (kg m^2) at joint A, B or C",
+           {"m": ranges.LUMPED_MASS, "I": ranges.LUMPED_INERTIA}),
     Family("foot_compliance", FootCompliance,
            {"limb": (False, "limb"), "k_n": (True, "nonneg"), "k_t": (True, "nonneg")},
            (Strength("k_n", *K_FOOT, sign=-1, neutral=K_FOOT[2], weak=K_WEAK_FOOT),
             Strength("k_t", K_FOOT[0] / 4, *K_FOOT[1:], sign=-1, neutral=K_FOOT[2], weak=K_WEAK_FOOT)),
-           "limb", "springs k_n (wall normal) and k_t (wall plane) between foot D and the wall, N/m"),
+           "limb", "springs k_n (wall normal) and k_t (wall plane) between foot D and the wall, N/m",
+           {"k_n": ranges.FOOT_K, "k_t": ranges.FOOT_K}),
     Family("payload", Payload,
            {"m": (True, "nonneg"), "offset": (True, "vec3")},
            (Strength("m", 1.0, 1.0e-3, 50.0, sign=1, neutral=1.0e-3, weak=M_WEAK),
             Strength("offset", 0.0, -0.3, 0.3, False, 0, neutral=0.0, weak=0.0),
             Strength("offset", 0.0, -0.3, 0.3, False, 1, neutral=0.0, weak=0.0),
             Strength("offset", 0.05, -0.2, 0.5, False, 2, neutral=0.05, weak=0.0)),
-           "robot", "rigid point mass m (kg) on the platform at offset (u, v, w) (m)"),
+           "robot", "rigid point mass m (kg) on the platform at offset (u, v, w) (m)",
+           {"m": ranges.PAYLOAD_MASS, "offset": ranges.OFFSET}),
     Family("rod_stiffness", RodStiffness,
            {"limb": (False, "limb"), "rod": (True, "rod"), "factor": (False, "positive"),
             "span": (False, "span"), "EA_factor": (False, "positive"), "GJ_factor": (False, "positive")},
            (Strength("factor", *FACTOR),),
-           "rod", "factor on a rod's EI (optionally over a span [s0, s1]), optional EA_factor, GJ_factor"),
+           "rod", "factor on a rod's EI (optionally over a span [s0, s1]), optional EA_factor, GJ_factor",
+           {"factor": ranges.FACTOR, "EA_factor": ranges.FACTOR, "GJ_factor": ranges.FACTOR}),
     Family("point_mass", PointMass,
            {"body": (True, "body"), "m": (True, "nonneg"), "I": (False, "nonneg"), "s": (False, "positive"),
             "offset": (False, "vec3")},
            (Strength("m", 0.05, 1.0e-4, 5.0, sign=1, neutral=1.0e-4, weak=M_WEAK),),
            "sensors", "rigid point mass m (kg), optional rotary inertia I, on a rod at s, on the platform at "
            "offset, or on an arm link (arm.<link>) at offset in its frame; searched as the sensors' own mass "
-           "(one m at every sensor)"),
+           "(one m at every sensor)", {"m": ranges.LUMPED_MASS, "I": ranges.LUMPED_INERTIA, "offset": ranges.OFFSET}),
     Family("platform_compliance", PlatformCompliance,
            {"D": (True, "positive"), "elements": (False, "positive")},
            (Strength("D", *D_PLATE, sign=-1, neutral=D_PLATE[2]),),
            "robot", "the platform as an elastic aluminium plate of bending stiffness D (N m), joined to the "
-           "A joints (the 10 mm plate: 6.6e3)"),
+           "A joints (the 10 mm plate: 6.6e3)", {"D": ranges.PLATE_D}),
     Family("arm_joint_compliance", ArmJointCompliance,
            {"joint": (False, "arm_joint"), "k": (False, "positive"), "factor": (False, "positive")},
            (Strength("factor", *FACTOR),),
            "arm", "the hybrid robot only: the arm's joint springs differ from the stated ones, one factor on all "
            "six (searched), or k (N m/rad) of one joint 1..6 (searched from 0.8 times its stated value, "
-           "bounds 0.05 .. 5 times it)"),
+           "bounds 0.05 .. 5 times it)", {"k": ranges.ARM_JOINT_K, "factor": ranges.FACTOR}),
     Family("material", Material,
            {"E_factor": (False, "positive"), "density_factor": (False, "positive")},
            (Strength("E_factor", 1.0, 0.3, 3.0, prior_sd=MATERIAL_PRIOR_SD),
             Strength("density_factor", 1.0, 0.3, 3.0, prior_sd=MATERIAL_PRIOR_SD)),
-           "robot", "factors on E (G follows) and on the rods' density"),
+           "robot", "factors on E (G follows) and on the rods' density",
+           {"E_factor": ranges.FACTOR, "density_factor": ranges.FACTOR}),
 )
 #: family name -> its row of :data:`FAMILY_TABLE`.
 FAMILY = {f.name: f for f in FAMILY_TABLE}
@@ -456,6 +467,23 @@ def priors_from_dict(obj, where: str = "priors") -> dict:
                     raise ModelFileError(f"{at}.sd: must be positive (or null: no prior), got {sd!r}")
             out[(family, key)] = sd
     return out
+
+
+def ranges_markdown() -> str:
+    """The physical ranges of every model-file value (:mod:`srrr_pin.core.ranges`) as ``docs/model_file.md``
+    shows them: legal (an error beyond), usual (a warning outside)."""
+    def row(key, r):
+        usual = "" if r.usual is None else f"{r.usual[0]:g} .. {r.usual[1]:g}"
+        return f"| `{key}` | {r.lower:g} .. {r.upper:g} | {usual} | {r.unit} |"
+
+    lines = ["| value | legal (error beyond) | usual (warning outside) | unit |", "| --- | --- | --- | --- |"]
+    lines += [row(f"parameters.{k}", r) for k, r in ranges.PARAMETER_RANGES.items()]
+    for f in FAMILY_TABLE:
+        lines += [row(f"{f.name}.{k}", r) for k, r in f.ranges.items()]
+    lines += [row("damping.rayleigh.alpha", ranges.RAYLEIGH_ALPHA), row("damping.rayleigh.beta", ranges.RAYLEIGH_BETA),
+              row("damping.joint_dampers[].c", ranges.JOINT_C), row("arm.mount[]", ranges.OFFSET),
+              row("arm.joint_stiffness[]", ranges.ARM_JOINT_K)]
+    return "\n".join(lines)
 
 
 def family_table_markdown() -> str:
@@ -545,7 +573,21 @@ def effect_from_dict(obj, where: str = "effect"):
                 raise ModelFileError(f"{where}: family {family} needs key {key!r}")
             continue
         kwargs[key] = _check(kind, obj[key], f"{where}.{key}")
+        _check_range(family, key, kwargs[key], f"{where}.{key}", warn=True)
     return FAMILIES[family](**kwargs)
+
+
+def _check_range(family: str, key: str, value, where: str, warn: bool = False) -> None:
+    """The family table's range of ``key`` (:attr:`Family.ranges`): an error beyond it; with ``warn``, a
+    warning where the value is odd (a model file's values, not calibration's trials)."""
+    limits = FAMILY[family].ranges.get(key)
+    if limits is None:
+        return
+    for i, v in enumerate(value if isinstance(value, tuple) else (value,)):
+        at = where + (f"[{i}]" if isinstance(value, tuple) else "")
+        limits.check(v, at)
+        if warn:
+            limits.warn_if_odd(v, at, stacklevel=5)
 
 
 def effect_to_dict(effect) -> dict:

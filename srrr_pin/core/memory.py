@@ -54,7 +54,8 @@ def available_memory() -> tuple:
     -------
     (bytes, source) : (int or None, str)
         ``SRRR_PIN_MEMORY_LIMIT_BYTES`` when set, else ``MemAvailable`` of
-        ``/proc/meminfo``; ``(None, 'unknown')`` where neither can be read.
+        ``/proc/meminfo`` or, where less, what the address-space limit (``ulimit -v``) leaves this
+        process; ``(None, 'unknown')`` where none can be read.
 
     Raises
     ------
@@ -70,14 +71,34 @@ def available_memory() -> tuple:
         if not (math.isfinite(value) and value >= 0):
             raise SrrrPinError(f"{MEMORY_LIMIT_ENV}={raw!r}: must be a number of bytes >= 0")
         return int(value), MEMORY_LIMIT_ENV
+    found, source = None, "unknown"
     try:
         with open("/proc/meminfo") as fh:
             for line in fh:
                 if line.startswith("MemAvailable:"):
-                    return int(line.split()[1]) * 1024, "MemAvailable in /proc/meminfo"
+                    found, source = int(line.split()[1]) * 1024, "MemAvailable in /proc/meminfo"
+                    break
     except (OSError, ValueError, IndexError):
         pass
-    return None, "unknown"
+    room = _address_space_left()
+    if room is not None and (found is None or room < found):
+        found, source = room, "the address-space limit (ulimit -v) less this process's size"
+    return found, source
+
+
+def _address_space_left() -> int | None:
+    """Bytes the address-space limit (``ulimit -v``, RLIMIT_AS) leaves this process; None without a limit."""
+    try:
+        import resource
+
+        soft, _ = resource.getrlimit(resource.RLIMIT_AS)
+        if soft == resource.RLIM_INFINITY:
+            return None
+        with open("/proc/self/status") as fh:
+            size = next(int(line.split()[1]) * 1024 for line in fh if line.startswith("VmSize:"))
+        return max(0, soft - size)
+    except (ImportError, OSError, ValueError, StopIteration):
+        return None
 
 
 def rod_block_entries(rod_nodes) -> int:
@@ -155,6 +176,32 @@ def check_model_memory(n: int, rod_nodes, elements_per_rod: int, n_modes: int = 
         f"elements squared) and the eigen solve about {format_bytes(solve)} (sparse; dense {format_bytes(dense)}); "
         f"{format_bytes(available)} available ({source}); use fewer elements per rod",
         need=max(assemble, solve), available=available)
+
+
+#: Peak bytes of ``srrr-pin frf`` per frequency line and channel: the FRF (complex), the modal superposition
+#: and the written CSV or UFF 58 and Bode plot.  Measured: 89 B (33 channels, 2e5 and 1e6 lines, the same
+#: for CSV and UFF; 175 MB at 1581 lines are the package and the model).
+FRF_BYTES_PER_CHANNEL_LINE = 100
+
+
+def check_frf_memory(lines: int, channels: int) -> None:
+    """Refuse, before the solve, FRFs of ``lines`` lines at ``channels`` channels that would not fit.
+
+    Raises
+    ------
+    MemoryLimitError
+        Naming the need, the memory available and the most lines that fit.
+    """
+    need = int(HEADROOM * FRF_BYTES_PER_CHANNEL_LINE * lines * channels)
+    if need <= ALWAYS_FITS_BYTES:
+        return
+    available, source = available_memory()
+    if available is None or need <= available:
+        return
+    fits = int(available / (HEADROOM * FRF_BYTES_PER_CHANNEL_LINE * channels))
+    raise MemoryLimitError(f"--lines {lines}: {channels} channels x {lines} lines would need about "
+                           f"{format_bytes(need)} (the FRFs and their file and plot), and {format_bytes(available)} "
+                           f"are available ({source}); at most {fits} lines fit", need=need, available=available)
 
 
 def pick_solver(requested: str, n: int, n_modes: int | None, vectors: bool, nonzeros, dense_limit: int,

@@ -15,8 +15,9 @@ import scipy.linalg as sla
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from ..errors import MechanismWarning, SrrrPinError
+from ..errors import MechanismWarning, OddValueWarning, SrrrPinError
 from .memory import pick_solver
+from .ranges import EPS, PRECISION_LIMIT, check_conditioning, precision_estimate
 
 #: Below this many coordinates the dense LAPACK solver is used (exact, never misses a mode).
 DENSE_LIMIT = 1500
@@ -240,6 +241,8 @@ def compute_modes(model, data, n_modes: int = 6, method="auto"):
         from .assembly import assemble
 
         assemble(model, data)
+    where = f"pose {data.pose.name}" if data.pose is not None else ""
+    check_conditioning(data.K.diagonal(), data.M.diagonal(), model.layout.labels, where)
     w, v = solve_eigen(data.K, data.M, n_modes, method)
     data.freq_hz = frequencies_hz(w)
     data.modes = fix_signs(v)
@@ -349,14 +352,21 @@ def compute_complex_modes(model, data, n_modes: int | None = None) -> ComplexMod
 
 
 def _check_mechanisms(model, data, w, modes, stacklevel: int = 2):
+    import warnings
+
     data.mechanisms = find_mechanisms(data.K, data.M, w, modes, model.layout.labels,
                                       released_coordinates(model.layout))
+    where = f"pose {data.pose.name}" if data.pose is not None else ""
     if data.mechanisms:
-        import warnings
-
-        where = f"pose {data.pose.name}" if data.pose is not None else ""
         warnings.warn(MechanismWarning(mechanism_message(data.mechanisms, where), data.mechanisms),
                       stacklevel=stacklevel + 1)
+        return
+    error = precision_estimate(stiffness_scale(data.K, data.M), float(w[0]))
+    if error > PRECISION_LIMIT:  # no mechanism, yet the stiffest coordinate dwarfs the lowest mode
+        warnings.warn(OddValueWarning(
+            f"{where + ': ' if where else ''}f1 = {frequencies_hz(w[0]):.6g} Hz may be off by {50 * error:.2g} % "
+            f"(round-off: the stiffest coordinate's K_ii/M_ii is {error / EPS:.2g} times omega_1^2); a stiffness "
+            "of the model file is far beyond the rods'"), stacklevel=stacklevel + 1)
 
 
 def natural_frequencies(model, pose, n_modes: int = 6) -> np.ndarray:

@@ -24,7 +24,7 @@ from typing import Protocol
 
 import numpy as np
 
-from ..errors import ModelFileError
+from ..errors import ModelFileError, PoseError
 from .beam import MASS_KINDS, Section, rod_matrices
 from .coordinates import ROD_ORDER, build_layout, stack_node_rows
 from .effects import (
@@ -431,8 +431,26 @@ def set_pose(model: Model, data: Data, pose: Pose):
     return geometry
 
 
+def check_arm_poses(model: Model, poses, source: str = "") -> None:
+    """Refuse poses that give arm joint angles (``Pose.arm_q_deg``) to a model without an arm.
+
+    Raises
+    ------
+    PoseError
+        Naming the pose, the columns and (``source``) the file.
+    """
+    if getattr(model, "arm", None) is not None:
+        return
+    own = [p for p in poses if getattr(p, "arm_q_deg", None) is not None]
+    if own:
+        raise PoseError(f"{source + ': ' if source else ''}pose {own[0].name} gives arm joint angles (columns "
+                        "arm_q1_deg .. arm_q6_deg) but the model has no arm: give a model file with an 'arm' "
+                        "(--model), or leave those columns out", own[0].name)
+
+
 def _geometries(model: Model, data: Data, poses, batch: bool = True) -> tuple:
     """IK (vectorised) -> q -> Pinocchio placements per pose -> geometry (a batch, or one pose)."""
+    check_arm_poses(model, poses)
     angles = limb_angles(poses, model.parameters)
     q = configurations(model.pin_model, poses, angles, data.pin_ids)
     placements = [limb_placements(model.pin_model, data.pin_data, qi, data.pin_ids) for qi in q]

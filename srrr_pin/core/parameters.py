@@ -156,10 +156,18 @@ def parameters_from_dict(values: dict, source: str = "parameters") -> Parameters
         if not isinstance(pi, (list, tuple)) or len(pi) != 3:
             raise ModelFileError(f"{source}.platform_inertia: must be a list of three moments (kg m^2)")
         clean["platform_inertia"] = tuple(pi)
+    from .ranges import PARAMETER_RANGES
+
     for key, value in clean.items():
         vals = value if isinstance(value, tuple) else (value,)
         if any(isinstance(v, bool) or not isinstance(v, (int, float)) for v in vals):
             raise ModelFileError(f"{source}.{key}: must be a number, got {value!r}")
+        if key in PARAMETER_RANGES:
+            for i, v in enumerate(vals):
+                at = f"{source}.{key}" + (f"[{i}]" if isinstance(value, tuple) else "")
+                if math.isfinite(v):
+                    PARAMETER_RANGES[key].check(float(v), at)
+                    PARAMETER_RANGES[key].warn_if_odd(float(v), at, stacklevel=4)
     try:
         return replace(Parameters(), **{k: (tuple(float(x) for x in v) if isinstance(v, tuple) else float(v))
                                         for k, v in clean.items()})

@@ -518,7 +518,8 @@ def identify_folder(path, band=None, leave_out_nodes=(), parameters=None, **opti
     return identify(frf_data, lo, hi, **options)
 
 
-def identify_into(path, out, band=None, leave_out_nodes=(), pictures: bool = True, parameters=None) -> tuple:
+def identify_into(path, out, band=None, leave_out_nodes=(), pictures: bool = True, parameters=None,
+                  force: bool = False) -> tuple:
     """The FRF folder ``path`` identified (:func:`identify_folder`) and written, whole or not at all, as the
     measured-data folder ``out`` (:func:`~srrr_pin.identification.output.write_identification`): what
     ``srrr-pin identify`` does, ``out`` checked before the work.
@@ -543,7 +544,7 @@ def identify_into(path, out, band=None, leave_out_nodes=(), pictures: bool = Tru
     from ..io.uff.dataset58 import is_frf_folder
     from .output import OUTPUTS, write_identification
 
-    check_output_folder(out, OUTPUTS)
+    check_output_folder(out, OUTPUTS, force=force, inputs=(("DATA_DIR", path),))
     if not is_frf_folder(path):
         raise SrrrPinError(f"{path}: not an FRF folder (no subfolder frf/ with frf/<pose>.uff per pose)")
     measured, report = identify_folder(path, band, leave_out_nodes, parameters)

@@ -44,6 +44,7 @@ def model_from_dict(obj: dict, source: str = "model", elements_per_rod: int | No
         from ..core.damping import parse_damping
 
         damping, dampers = parse_damping(obj["damping"], f"{source}: damping")
+    _check_material(params, effects, source)
     t = elements_per_rod if elements_per_rod is not None else obj.get("elements_per_rod", 10)
     m = mass if mass is not None else obj.get("mass", "consistent")
     try:
@@ -52,6 +53,18 @@ def model_from_dict(obj: dict, source: str = "model", elements_per_rod: int | No
         raise ModelFileError(f"{source}: {exc}") from None
     except MemoryLimitError as exc:
         raise MemoryLimitError(f"{source}: {exc}", exc.need, exc.available) from None
+
+
+def _check_material(params, effects, source: str) -> None:
+    """Warn where the rods' E / density, with a ``material`` effect's factors, is no structural metal's."""
+    from ..core.effects import Material
+    from ..core.ranges import check_specific_modulus
+
+    E, density = params.E, params.density
+    for e in effects:
+        if isinstance(e, Material):
+            E, density = E * e.E_factor, density * e.density_factor
+    check_specific_modulus(E, density, source, stacklevel=4)
 
 
 def load_priors(path) -> dict:

@@ -208,7 +208,8 @@ def write_hits(path, hits: dict) -> None:
 def plan_to_folder(out, model_path=None, families=None, n_poses: int | None = None, n_sensors: int | None = None,
                    freq_noise_pct: float | None = None, shape_noise_pct: float | None = 3.0, poses_csv=None,
                    sensors_csv=None, n_candidates: int | None = None, n_modes: int | None = None, seed: int = 0,
-                   workers: int = 1, after=None, frequencies_only: bool = False, n_hits: int | None = None) -> Plan:
+                   workers: int = 1, after=None, frequencies_only: bool = False, n_hits: int | None = None,
+                   force: bool = False) -> Plan:
     """``srrr-pin plan``: check the folder first, read the inputs, plan (after the calibration in ``after``,
     where given), write the folder."""
     from ..errors import SrrrPinError
@@ -217,7 +218,9 @@ def plan_to_folder(out, model_path=None, families=None, n_poses: int | None = No
     from ..io.poses import read_poses
     from .design import N_CANDIDATES, plan_after
 
-    check_output_folder(out, PLAN_OUTPUTS + (HITS_OUTPUT,))
+    check_output_folder(out, PLAN_OUTPUTS + (HITS_OUTPUT,), force=force,
+                        inputs=(("--model", model_path), ("--candidate-poses", poses_csv),
+                                ("--candidate-sensors", sensors_csv), ("--after", after)))
     n_candidates = N_CANDIDATES if n_candidates is None else n_candidates
     if after is not None:
         given = [flag for flag, v in (("--model", model_path), ("--families", families),

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import os
 from dataclasses import dataclass
+from pathlib import Path
 
 from ..errors import SrrrPinError
 
@@ -31,7 +32,8 @@ class CalibrationRun:
 def calibrate_folder(data_dir, out, families=None, elements: int | None = None, max_effects: int | None = None,
                      folds: int = 4, freq_noise: float | None = None, workers: int | None = None, base=None,
                      band=None, leave_out_nodes=None, identification_pictures: bool = True,
-                     progress: bool = True, shape_noise: float | None = None) -> CalibrationRun:
+                     progress: bool = True, shape_noise: float | None = None, force: bool = False,
+                     source: str | None = None) -> CalibrationRun:
     """Calibrate on the data folder ``data_dir`` (:func:`srrr_pin.calibration.calibrate`), the results written
     to the folder ``out`` whole or not at all.
 
@@ -50,6 +52,11 @@ def calibrate_folder(data_dir, out, families=None, elements: int | None = None, 
         ``priors`` section overrides the family table's priors.
     band, leave_out_nodes, identification_pictures
         For an FRF folder only.
+    source : {'frf', 'modes'}, optional
+        What to calibrate on, where ``data_dir`` holds both FRFs (``frf/``) and modes (``modes.csv`` or
+        ``modes/``): refused as ambiguous without it.
+    force : bool
+        Replace an ``out`` folder that srrr-pin did not write (:func:`~srrr_pin.io.outputs.check_output_folder`).
 
     Raises
     ------
@@ -71,11 +78,12 @@ def calibrate_folder(data_dir, out, families=None, elements: int | None = None, 
     max_effects = MAX_EFFECTS if max_effects is None else max_effects
     check_options(workers, elements, max_effects, folds, freq_noise,  # calibrate's own, before any work
                   shape_noise_pct=shape_noise)
-    from_frf = is_frf_folder(data_dir)
+    from_frf = _frf_or_modes(data_dir, source, is_frf_folder(data_dir))
     if not from_frf and (band is not None or leave_out_nodes is not None or not identification_pictures):
         raise SrrrPinError(f"{data_dir}: --band, --leave-out-nodes and --no-identification-pictures are for an "
                            "FRF folder (one with frf/<pose>.uff), and this is a CSV modal-data folder")
-    check_output_folder(out, OUTPUTS + (("identification",) if from_frf else ()))
+    check_output_folder(out, OUTPUTS + (("identification",) if from_frf else ()), force=force,
+                        inputs=(("DATA_DIR", data_dir), ("--model", base)))
     params, base_model, priors = Parameters(), None, None
     if base is not None:  # the base model: its parameters, effects and arm; OUT/model.json adds what is found
         from ..io.model_file import load_model, load_priors
@@ -112,6 +120,26 @@ def calibrate_folder(data_dir, out, families=None, elements: int | None = None, 
     return CalibrationRun(result, write_outputs(result, out))
 
 
+def _frf_or_modes(data_dir, source: str | None, has_frf: bool) -> bool:
+    """Whether to calibrate on the FRFs of ``data_dir``: refused, before any work, where it holds FRFs and
+    modes both and ``source`` does not say which, or where ``source`` names what it does not hold."""
+    data_dir = Path(data_dir)
+    modes = [n for n in ("modes.csv", "modes") if (data_dir / n).exists()]
+    if source not in (None, "frf", "modes"):
+        raise SrrrPinError(f"--from {source!r}: give frf or modes")
+    if source is None:
+        if has_frf and modes:
+            raise SrrrPinError(f"{data_dir}: holds both FRFs (frf/) and modes ({' and '.join(modes)}), and either "
+                               "could be calibrated on: say which with --from frf (identify the modes first) or "
+                               "--from modes")
+        return has_frf
+    if source == "frf" and not has_frf:
+        raise SrrrPinError(f"--from frf: {data_dir} holds no FRFs (no subfolder frf/ with frf/<pose>.uff)")
+    if source == "modes" and not modes:
+        raise SrrrPinError(f"--from modes: {data_dir} holds no modes (no modes.csv, no subfolder modes/)")
+    return source == "frf"
+
+
 @dataclass(frozen=True)
 class ValidationRun:
     """What :func:`validate_model` did: the poses, the frequency errors (``rows``: label -> Metrics) and,
@@ -123,7 +151,7 @@ class ValidationRun:
 
 
 def validate_model(model, poses, modes, out=None, frf=None, sensors=None, reference=None,
-                   band=None) -> ValidationRun:
+                   band=None, force: bool = False) -> ValidationRun:
     """``model`` and the nominal robot against the measured frequencies ``modes`` (a modes file) at the poses
     of the pose file ``poses`` (:func:`srrr_pin.calibration.validation.validate`) and, with the folder ``out``,
     their FRFs at those poses against the measured ones of the FRF folder ``frf``, or else against FRFs
@@ -146,7 +174,8 @@ def validate_model(model, poses, modes, out=None, frf=None, sensors=None, refere
     if out is None and (frf is not None or sensors is not None or reference is not None):
         raise SrrrPinError("validate: --frf, --sensors and --ref draw FRFs into --out DIR; give --out")
     if out is not None:
-        check_output_folder(out, VALIDATION_OUTPUTS)
+        check_output_folder(out, VALIDATION_OUTPUTS, force=force,
+                            inputs=(("--poses", poses), ("--modes", modes), ("--frf", frf), ("--sensors", sensors)))
     measured = read_modes(modes, [p.name for p in pose_list])
     rows = validate(model, pose_list, measured, source=modes)
     if out is None:

@@ -46,10 +46,6 @@ def sensors_with_nodes(path) -> tuple:
     return sensors, nodes
 
 
-def _same_file(a, b) -> bool:
-    return a is not None and b is not None and Path(a).resolve() == Path(b).resolve()
-
-
 # --------------------------------------------------------------------------- modes
 
 
@@ -156,6 +152,7 @@ def modes_at_poses(model, poses, n_modes: int = 6, out=None, sensors=None, tool:
     """
     from ..core.kinematics import Pose
     from ..core.modal import check_mode_count, predict
+    from ..core.model import check_arm_poses
     from ..io.outputs import check_output_file
     from ..io.poses import read_poses
     from ..io.tables import write_frequency_csv
@@ -170,16 +167,13 @@ def modes_at_poses(model, poses, n_modes: int = 6, out=None, sensors=None, tool:
     if sensors is not None and not uff:
         raise SrrrPinError("--sensors is used with --out FILE.uff (modes at the sensors) only")
     if out is not None:
-        if _same_file(out, poses_file):
-            raise SrrrPinError(f"--out {out} is the --poses input: it would be overwritten")
-        if _same_file(out, sensors):
-            raise SrrrPinError(f"--out {out} is the --sensors input: it would be overwritten")
-        check_output_file(out)
+        check_output_file(out, inputs=(("--poses", poses_file), ("--sensors", sensors)))
     n_modes = check_mode_count(model, n_modes, "--modes")
     if tool and model.arm is None:
         raise SrrrPinError("--tool: the model has no arm; give a model file with an 'arm' object (--model)")
     if poses_file is not None:
         poses = read_poses(poses_file, model.parameters)
+    check_arm_poses(model, poses, str(poses_file) if poses_file is not None else "")
     if uff:
         if len(poses) != 1:
             raise SrrrPinError(f"--out {out}: a UFF file holds the modes of one pose, and "
@@ -279,8 +273,9 @@ def frf_at_pose(model, reference, sensors, out, pose: str | None = None, poses=N
         Hz, ``0 < lo < hi``.
     lines : int
         Frequency lines, evenly spaced over ``band``, at least 2.
-    inputs : sequence of paths
-        Other files the run reads (the model file), which ``out`` must not be.
+    inputs : sequence of (str, path)
+        ``(option, path)`` of the other files the run reads (the model file), which neither ``out`` nor its
+        Bode plot may be.
 
     Raises
     ------
@@ -290,6 +285,7 @@ def frf_at_pose(model, reference, sensors, out, pose: str | None = None, poses=N
         :func:`~srrr_pin.core.frf.predict_frf` (a model without damping, an unknown reference sensor).
     """
     from ..core.frf import check_damped, parse_reference, plot_bode, predict_frf
+    from ..core.memory import check_frf_memory
     from ..io.outputs import check_output_file
     from ..io.uff.dataset58 import write_frf_uff
 
@@ -297,9 +293,9 @@ def frf_at_pose(model, reference, sensors, out, pose: str | None = None, poses=N
     out = Path(out)
     if out.suffix.lower() not in FRF_SUFFIXES:
         raise SrrrPinError(f"--out {out}: give FILE.csv (sensor,dof,freq_hz,real,imag) or FILE.uff")
-    check_output_file(out)
-    if any(_same_file(out, p) for p in (sensors, *inputs)):
-        raise SrrrPinError(f"--out {out} is an input: it would be overwritten")
+    read = (("--sensors", sensors), ("--poses", poses if isinstance(poses, (str, Path)) else None), *inputs)
+    check_output_file(out, inputs=read)
+    check_output_file(out.with_suffix(".png"), f"--out {out} (its Bode plot)", inputs=read)
     lo, hi = band
     if not (math.isfinite(lo) and math.isfinite(hi) and 0 < lo < hi):
         raise SrrrPinError(f"--band must be two finite frequencies 0 < LO < HI in Hz, got {lo:g} {hi:g}")
@@ -308,6 +304,7 @@ def frf_at_pose(model, reference, sensors, out, pose: str | None = None, poses=N
     check_damped(model)  # before the pose and the sensors are read
     the_pose = pick_pose(model, pose, poses)
     sensor_list, nodes = sensors_with_nodes(sensors)
+    check_frf_memory(lines, 3 * len(sensor_list))
     pred = predict_frf(model, the_pose, sensor_list, ref, np.linspace(lo, hi, lines))
     if is_uff(out):
         write_frf_uff(out, nodes, pred.freq_hz, pred.frf, pred.channels, ref, title="srrr-pin predicted accelerance",

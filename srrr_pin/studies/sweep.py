@@ -131,13 +131,18 @@ def load_spec(path) -> dict:
         spec["poses"] = str((path.parent / spec["poses"]).resolve())
     # a URDF given by a relative path is found beside SPEC.json (the workers may run elsewhere)
     base = spec.get("base")
-    arms = [base.get("arm")] if isinstance(base, dict) else []
+    arms = [("base", base.get("arm"))] if isinstance(base, dict) else []
     designs = spec.get("designs")
-    arms += [d.get("arm") for d in designs if isinstance(d, dict)] if isinstance(designs, list) else []
-    for arm in arms:
+    if isinstance(designs, list):
+        arms += [(f"designs[{i}]", d.get("arm")) for i, d in enumerate(designs) if isinstance(d, dict)]
+    for where, arm in arms:
         robot = arm.get("robot") if isinstance(arm, dict) else None
         if isinstance(robot, str) and robot and robot not in ARMS and not Path(robot).is_absolute():
-            arm["robot"] = str((path.parent / robot).resolve())
+            beside = path.parent / robot
+            if Path(robot).suffix.lower() != ".urdf" and not beside.exists():  # a name, and not a known one
+                raise SweepSpecError(f"{path}: {where}.arm.robot: unknown arm {robot!r}; named arms: "
+                                     f"{', '.join(ARMS)}, or give the path of a URDF file")
+            arm["robot"] = str(beside.resolve())
     return spec
 
 
@@ -451,7 +456,8 @@ def _write_results(out: Path, result: SweepResult) -> None:
                                      "designs": summary}, indent=2) + "\n")
 
 
-def sweep_to_folder(spec_path, out, scheduler: str | None = None, workers: int = 2, progress: bool = False) -> tuple:
+def sweep_to_folder(spec_path, out, scheduler: str | None = None, workers: int = 2, progress: bool = False,
+                    force: bool = False) -> tuple:
     """The sweep of the file ``spec_path`` (:func:`load_spec`, :func:`run_sweep`) written to the folder ``out``
     (:func:`write_results`): what ``srrr-pin sweep`` does, ``out`` checked before the work.
 
@@ -472,6 +478,6 @@ def sweep_to_folder(spec_path, out, scheduler: str | None = None, workers: int =
 
     if workers < 1:
         raise SrrrPinError(f"--workers must be >= 1, got {workers}")
-    check_output_folder(out, OUTPUTS)
+    check_output_folder(out, OUTPUTS, force=force, inputs=(("SPEC", spec_path),))
     result = run_sweep(load_spec(spec_path), scheduler, workers=workers, progress=progress, source=str(spec_path))
     return result, write_results(out, result)

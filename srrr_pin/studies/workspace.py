@@ -356,7 +356,7 @@ def write_map(out_dir, wmap: WorkspaceMap) -> list:
 
 def workspace_map(model, out, pose: str = "paper1", xy_range: str = DEFAULT_XY_RANGE, z: float | None = None,
                   n_modes: int = 6, exact: bool = False, rod_modes: int | None = None,
-                  quantity: str = "frequencies", progress: bool = False) -> tuple:
+                  quantity: str = "frequencies", progress: bool = False, force: bool = False) -> tuple:
     """The map of ``model`` over the grid ``xy_range`` (x and y alike, ``MIN:MAX:STEP``) around the named pose
     ``pose`` (:func:`compute_map`), written to the folder ``out`` (:func:`write_map`): what ``srrr-pin map``
     does, its checks made before the work.
@@ -378,7 +378,7 @@ def workspace_map(model, out, pose: str = "paper1", xy_range: str = DEFAULT_XY_R
     from ..io.outputs import check_output_folder
     from .fastpath import DEFAULT_ROD_MODES
 
-    check_output_folder(out, OUTPUTS)
+    check_output_folder(out, OUTPUTS, force=force)
     xs = parse_range(xy_range, "--xy-range")
     if z is not None and not math.isfinite(z):
         raise WorkspaceError(f"--z must be finite, got {z!r}")

@@ -12,6 +12,7 @@ from srrr_pin.core.effects import (
     ArmJointCompliance,
     effect_from_dict,
     family_table_markdown,
+    ranges_markdown,
     validate_effects,
 )
 from srrr_pin.io.measured import Sensor
@@ -33,6 +34,7 @@ def ur5():
 
 def test_docs_show_the_table_as_the_code_holds_it():
     assert family_table_markdown() in DOCS.read_text()
+    assert ranges_markdown() in (DOCS.parent / "model_file.md").read_text()  # the ranges, as the code has them
 
 
 def test_every_family_of_the_table_has_candidates_with_its_bounds(ur5):

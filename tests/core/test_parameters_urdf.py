@@ -38,8 +38,10 @@ def test_density_makes_the_platform_weigh_its_stated_mass():
 def test_bad_parameters_are_errors():
     with pytest.raises(ModelFileError, match="unknown parameter"):
         parameters_from_dict({"Young": 1.0})
-    with pytest.raises(ModelFileError, match="must be positive"):
+    with pytest.raises(ModelFileError, match=r"parameters.E: -1 Pa lies beyond the physical range 1e\+06 \.\. 1e\+12"):
         parameters_from_dict({"E": -1.0})
+    with pytest.raises(ModelFileError, match=r"parameters.rod_outer_diameter: -0.07 m lies beyond"):
+        parameters_from_dict({"rod_outer_diameter": -0.07})
     with pytest.raises(ModelFileError, match="must be a number"):
         parameters_from_dict({"E": "hard"})
     with pytest.raises(ModelFileError, match="inner < outer"):

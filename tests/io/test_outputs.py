@@ -25,9 +25,15 @@ def test_a_bad_output_folder_is_found_before_the_work(tmp_path, capsys):
         with pytest.raises(SrrrPinError, match=message):
             check_output_folder(out, ("*.json",))
     (tmp_path / "mine").mkdir()
-    (tmp_path / "mine" / "notes.txt").write_text("the user's")
-    with pytest.raises(SrrrPinError, match=r"holds files this command did not write \(notes.txt\)"):
+    (tmp_path / "mine" / "model.json").write_text("{}")  # the command's file name, in a folder it did not write
+    with pytest.raises(SrrrPinError, match=r"is a folder srrr-pin did not write \(it has no \.srrr-pin-result"):
         check_output_folder(tmp_path / "mine", ("model.json", "*.png"))
+    assert check_output_folder(tmp_path / "mine", ("model.json",), force=True) == tmp_path / "mine"
+    with atomic_folder(tmp_path / "result") as tmp:  # a former result, and a file the user put in it
+        (tmp / "model.json").write_text("{}")
+    (tmp_path / "result" / "notes.txt").write_text("the user's")
+    with pytest.raises(SrrrPinError, match=r"holds files this command did not write \(notes.txt\)"):
+        check_output_folder(tmp_path / "result", ("model.json", "*.png"))
     # the CLI says so at once (no calibration first) and exits 2
     t0 = time.perf_counter()
     assert main(["calibrate", str(DATA / "example_lab" / "train"), "--out", "/proc/srrr-pin-out"]) == 2

@@ -50,7 +50,7 @@ def test_a_key_given_twice_in_a_model_file_is_an_error(tmp_path):
 def test_modes_will_not_overwrite_its_input(pose_file, capsys):
     before = pose_file.read_text()
     assert main(["modes", "--poses", str(pose_file), "--elements", "1", "--out", str(pose_file)]) == 2
-    assert "is the --poses input: it would be overwritten" in capsys.readouterr().err
+    assert f"is the input --poses {pose_file}; give another output" in capsys.readouterr().err
     assert pose_file.read_text() == before
 
 

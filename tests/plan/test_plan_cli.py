@@ -26,8 +26,9 @@ def planned(tmp_path_factory):
 
 
 def test_the_plan_folder_holds_a_test_for_the_lab_within_the_budget(planned):
-    assert sorted(p.name for p in planned.iterdir()) == ["hits.csv", "layout.png", "margins.png", "plan.json",
-                                                       "poses.csv", "report.html", "sensors.csv"]
+    assert sorted(p.name for p in planned.iterdir()) == [".srrr-pin-result.json", "hits.csv", "layout.png",
+                                                       "margins.png", "plan.json", "poses.csv", "report.html",
+                                                       "sensors.csv"]
     poses = read_poses(planned / "poses.csv")  # reachable, in the spec's format
     sensors = read_sensors(planned / "sensors.csv")
     assert len(poses) == 12 and len(sensors) == 11
@@ -132,5 +133,8 @@ def test_after_a_calibration_the_plan_adds_poses_that_separate_its_rivals(tmp_pa
     # --after takes what the calibration recorded, nothing that would contradict it
     assert main(["plan", "--after", str(cal), "--out", str(out), "--families", "payload", "material"]) == 2
     assert "cannot be given with it" in capsys.readouterr().err
-    assert main(["plan", "--after", str(tmp_path), "--out", str(out)]) == 2
+    (tmp_path / "empty").mkdir()
+    assert main(["plan", "--after", str(tmp_path / "empty"), "--out", str(out)]) == 2
     assert "no summary.json there" in capsys.readouterr().err
+    assert main(["plan", "--after", str(cal), "--out", str(cal / "next")]) == 2  # never inside what it reads
+    assert "lies inside the input --after" in capsys.readouterr().err

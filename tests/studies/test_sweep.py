@@ -71,7 +71,7 @@ def test_serial_results_and_failures(serial):
     assert short["status"] == "failed" and re.search(r"unreachable: pose x-0.1000_y-0.1000, limb 1: foot out of "
                                                      r"reach.*6 of 9 grid points", short["error"])
     assert r["negative E L_BC=0.36"]["status"] == "failed"
-    assert "parameter E must be positive" in r["negative E L_BC=0.36"]["error"]
+    assert "parameters.E: -1 Pa lies beyond the physical range" in r["negative E L_BC=0.36"]["error"]
 
 
 def test_local_cluster_gives_the_serial_results_in_any_order(serial, cluster):
@@ -182,7 +182,7 @@ def test_sweep_outputs_are_written_whole_or_not_at_all(tmp_path, capsys, monkeyp
     out = tmp_path / "o"
     assert main(["sweep", str(spec), "--out", str(out), "--serial"]) == 0
     before = {p.name: p.read_bytes() for p in out.iterdir()}
-    assert sorted(before) == ["designs.json", "results.csv"]
+    assert sorted(before) == [".srrr-pin-result.json", "designs.json", "results.csv"]
 
     def broken_dumps(*args, **kwargs):  # results.csv is written, then designs.json fails
         raise OSError(28, "No space left on device")
@@ -207,8 +207,11 @@ def test_a_bad_sweep_out_is_refused_before_the_designs_run(tmp_path, capsys, mon
     mine = tmp_path / "mine"
     mine.mkdir()
     (mine / "notes.txt").write_text("the user's")
-    for out, message in ((spec, "exists and is not a folder"), (Path("/proc/srrr-pin-out"), "cannot write in /proc"),
-                         (mine, r"holds files this command did not write \(notes.txt\)")):
+    afile = tmp_path / "afile"
+    afile.write_text("x")
+    for out, message in ((afile, "exists and is not a folder"), (spec, "is the input SPEC"),
+                         (Path("/proc/srrr-pin-out"), "cannot write in /proc"),
+                         (mine, r"is a folder srrr-pin did not write")):
         assert main(["sweep", str(spec), "--out", str(out), "--serial"]) == 2
         assert re.search(message, capsys.readouterr().err)
     assert ran == [] and (mine / "notes.txt").read_text() == "the user's"

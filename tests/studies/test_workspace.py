@@ -111,7 +111,8 @@ def test_map_command(tmp_path, capsys):
     assert "wrote" in err and "9 poses, fast path" in err and "map paper2" in err  # the progress bar
     lines = out.splitlines()
     assert lines[0].startswith("f1:") and len(lines) == 3
-    assert sorted(p.name for p in (tmp_path / "m").iterdir()) == ["f1.png", "f2.png", "f3.png", "map.csv"]
+    assert sorted(p.name for p in (tmp_path / "m").iterdir()) == [".srrr-pin-result.json", "f1.png", "f2.png", "f3.png",
+                                                                 "map.csv"]
     rows = list(csv.DictReader((tmp_path / "m" / "map.csv").open()))
     assert len(rows) == 9 and float(rows[0]["z"]) == 0.40546
     assert 70.0 < float(rows[4]["f1_hz"]) < 72.5  # the centre: paper2 at t = 3

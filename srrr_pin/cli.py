@@ -33,9 +33,10 @@ def _add_force(p: argparse.ArgumentParser) -> None:
 def check_inputs_and_outputs(args) -> None:
     """The one rule of every command: no output is, lies inside, or (a folder) holds one of its inputs.
 
-    The inputs are every path argument but ``--out`` (symlinks resolved: :func:`check_not_an_input`).
+    The inputs are every path argument but ``--out`` (symlinks resolved: :func:`check_not_an_input`); an output
+    file is also probed where it goes (:func:`~srrr_pin.io.outputs.check_output_file`).
     """
-    from .io.outputs import check_not_an_input
+    from .io.outputs import check_not_an_input, check_output_file
 
     out = getattr(args, "out", None)
     if out is None:
@@ -44,7 +45,10 @@ def check_inputs_and_outputs(args) -> None:
     for name, value in vars(args).items():
         values = value if isinstance(value, (list, tuple)) else [value]
         inputs += [(_option_name(name), v) for v in values if isinstance(v, Path) and name != "out"]
-    check_not_an_input(out, inputs, folder=getattr(args, "out_is_folder", False))
+    if getattr(args, "out_is_folder", False):
+        check_not_an_input(out, inputs, folder=True)  # the folder itself: its command's check_output_folder
+    else:
+        check_output_file(out, inputs=inputs)  # where it goes, probed: /proc, a read-only or a missing folder
 
 
 def _option_name(dest: str) -> str:

@@ -83,9 +83,11 @@ def test_no_output_folder_inside_an_input_folder_or_holding_an_input(tmp_path, c
             [lab], r"--out .*lab: would replace a folder that holds the input --poses", BEFORE_THE_WORK_S)
 
 
-def test_an_unwritable_output_file_is_refused_before_the_work(capsys):
-    refused(capsys, ["modes", "--out", "/proc/x.uff", "--sensors", DATA / "example_frf" / "train" / "sensors.csv"], [],
-            r"--out /proc/x.uff: cannot write in /proc", BEFORE_THE_WORK_S)
+@pytest.mark.parametrize("args", [
+    ["modes", "--out", "/proc/x.uff", "--sensors", DATA / "example_frf" / "train" / "sensors.csv"],
+    ["animate", "--out", "/proc/x.html"], ["mac", "--out", "/proc/x.png"], ["urdf", "--out", "/proc/x.urdf"]])
+def test_an_unwritable_output_file_is_refused_before_the_work(capsys, args):
+    refused(capsys, args, [], rf"--out {args[2]}: cannot write in /proc", BEFORE_THE_WORK_S)
 
 
 # --------------------------------------------------------------------------- absurd model values

@@ -62,7 +62,6 @@ class _Checked:
             if not required and getattr(self, key) is None:  # an optional field left out
                 continue
             value = _check(kind, getattr(self, key), f"{self.family}.{key}")
-            _check_range(self.family, key, value, f"{self.family}.{key}")
             object.__setattr__(self, key, value)
 
 
@@ -315,8 +314,9 @@ class Family:
     meaning : str
         One line for the docs.
     ranges : dict
-        key -> :class:`~srrr_pin.core.ranges.Range`: the legal values of a numeric key (an error beyond them,
-        wherever the record is made) and its usual ones (a warning where a model file gives an odd one).
+        key -> :class:`~srrr_pin.core.ranges.Range`: the legal values of a numeric key and its usual ones,
+        checked where a model file is read (:func:`effect_from_dict`: an error beyond them, a warning where a
+        value is odd); records made in code (calibration's trials, the references' stiff limits) are not.
     """
 
     name: str
@@ -579,7 +579,7 @@ def effect_from_dict(obj, where: str = "effect"):
 
 def _check_range(family: str, key: str, value, where: str, warn: bool = False) -> None:
     """The family table's range of ``key`` (:attr:`Family.ranges`): an error beyond it; with ``warn``, a
-    warning where the value is odd (a model file's values, not calibration's trials)."""
+    warning where the value is odd."""
     limits = FAMILY[family].ranges.get(key)
     if limits is None:
         return

@@ -206,5 +206,8 @@ def fig7(results, path=None):
         plot_fe_mac(r, ax)
     fig.suptitle("Mode shapes of srrr-pin vs the independent OpenSeesPy model (paper Fig. 7)", fontsize=10)
     if path is not None:
-        fig.savefig(path, dpi=120)
+        from ..io.outputs import atomic_file
+
+        with atomic_file(path) as tmp:
+            fig.savefig(tmp, dpi=120, format="png")
     return fig

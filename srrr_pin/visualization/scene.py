@@ -49,6 +49,7 @@ import numpy as np
 
 from ..core.parameters import JOINT_NAMES, LIMBS, ROD_NAMES
 from ..errors import SrrrPinError
+from ..io.outputs import atomic_file
 from .motion import (
     ARM_COLOR,
     ARM_RADIUS,
@@ -368,7 +369,9 @@ def write_animation(path, model, data, modes, scale: float = 1.0, undeformed: bo
     path = Path(path)
     if not path.parent.is_dir():
         raise SrrrPinError(f"{path}: directory {path.parent} does not exist")
-    path.write_text(animation_html(model, data, modes, scale, undeformed), encoding="utf-8")
+    page = animation_html(model, data, modes, scale, undeformed)
+    with atomic_file(path) as tmp:
+        tmp.write_text(page, encoding="utf-8")
     return path
 
 
@@ -408,7 +411,8 @@ def serve(model, data, modes, scale: float = 1.0, zmq_url=None, block: bool = Tr
     try:
         meshes = build_scene(vis, model, data, motions)
         if out is not None:
-            Path(out).write_text(page_from_scene(vis, meshes, caption=_caption(data, motions)), encoding="utf-8")
+            with atomic_file(out) as tmp:
+                tmp.write_text(page_from_scene(vis, meshes, caption=_caption(data, motions)), encoding="utf-8")
         print(f"meshcat: {vis.url()}  ({_caption(data, motions)})", flush=True)
         if not block:
             return vis

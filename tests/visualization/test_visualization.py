@@ -231,7 +231,7 @@ def test_cli_writes_the_page(tmp_path, capsys):
     (["--mode", "3", "3"], "--mode: mode 3 is listed twice"),
     (["--scale", "0"], "--scale: scale must be a positive finite number, got 0.0"),
     (["--scale", "nan"], "--scale: scale must be a positive finite number"),
-    (["--out", "/nonexistent-dir/x.html"], "directory /nonexistent-dir does not exist"),
+    (["--out", "/nonexistent-dir/x.html"], "folder /nonexistent-dir does not exist"),
     (["--out", None], r"give --out FILE.html \(a static page\) or --serve"),
     (["--model", "/nonexistent/model.json"], "model.json: file not found"),
 ])

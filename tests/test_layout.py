@@ -102,7 +102,7 @@ def test_one_frequency_conversion():
 #: to it (``Model.arm``, :class:`srrr_pin.core.model.ArmLike`).  ``srrr_pin`` is the package's own
 #: ``__init__``, the facade of the API, which nothing inside the package imports.
 LAYERS = ["errors", "core", "correlation", "arm", "io", "identification", "references", "calibration", "studies",
-          "plan", "visualization", "cli", "srrr_pin"]
+          "plan", "optimize", "visualization", "cli", "srrr_pin"]
 
 
 def _layer(module: str) -> str:

@@ -15,6 +15,11 @@ Two mass matrices:
   reproduces the rod's rigid-body inertia exactly.
 * :func:`paper_mass` (``--mass paper``): Eqs. (11)-(13) as printed, the
   Euler-Bernoulli consistent mass without rotary inertia of bending.
+
+The kernels are generic in their number type: a complex length or section (``x + i h``)
+gives complex matrices, whose imaginary parts over h are the exact derivatives of the
+real ones (the complex step of :mod:`srrr_pin.optimize.derivatives`); real inputs give
+the float64 results they always gave.
 """
 
 from __future__ import annotations
@@ -36,7 +41,7 @@ class Section:
     Attributes
     ----------
     EA : float
-        Axial rigidity (N).
+        Axial rigidity (N).  Every field may also be complex (a complex step through the kernels).
     GJ : float
         Torsional rigidity (N m^2).
     EIy, EIz : float
@@ -132,7 +137,7 @@ def shape_matrix(xi, length: float, section: Section) -> np.ndarray:
     """
     xi = np.atleast_1d(np.asarray(xi, dtype=float))
     phi_y, phi_z = section.shear_parameters(length)
-    N = np.zeros((xi.size, 6, 12))
+    N = np.zeros((xi.size, 6, 12), dtype=np.result_type(float, length, phi_y, phi_z))
     lin = np.stack([1 - xi, xi], axis=-1)
     N[:, 0, [0, 6]] = lin
     N[:, 3, [3, 9]] = lin
@@ -148,11 +153,11 @@ def shape_matrix(xi, length: float, section: Section) -> np.ndarray:
 def stiffness(length: float, section: Section) -> np.ndarray:
     """Timoshenko element stiffness in local axes, Eqs. (6), (8)-(10). Shape (12, 12), SI."""
     L = length
-    k = np.zeros((12, 12))
     ea, gj = section.EA / L, section.GJ / L
+    phi_y, phi_z = section.shear_parameters(L)
+    k = np.zeros((12, 12), dtype=np.result_type(float, ea, gj, section.EIy, section.EIz, phi_y, phi_z))
     k[np.ix_([0, 6], [0, 6])] = ea * np.array([[1, -1], [-1, 1]])
     k[np.ix_([3, 9], [3, 9])] = gj * np.array([[1, -1], [-1, 1]])
-    phi_y, phi_z = section.shear_parameters(L)
     for dofs, sign, EI, phi in ((_XY_DOFS, _XY_SIGN, section.EIz, phi_z), (_XZ_DOFS, _XZ_SIGN, section.EIy, phi_y)):
         a = EI / (L**3 * (1 + phi))
         kp = a * np.array([
@@ -183,6 +188,9 @@ def paper_mass(length: float, section: Section) -> np.ndarray:
     ``140 I_p / A``; it has no rotary inertia of bending.
     """
     L = length
+    # the torsional rows carry I_p / A: 140 I_p / A scaled by rho A L / 420 = rho I_p L / 3
+    torsion = section.rhoJ / section.rhoA
+    dtype = np.result_type(float, L, torsion, section.rhoA)
     m11 = np.array([
         [140, 0, 0, 0, 0, 0],
         [0, 156, 0, 0, 0, 22 * L],
@@ -190,7 +198,7 @@ def paper_mass(length: float, section: Section) -> np.ndarray:
         [0, 0, 0, 140, 0, 0],
         [0, 0, -22 * L, 0, 4 * L**2, 0],
         [0, 22 * L, 0, 0, 0, 4 * L**2],
-    ], dtype=float)
+    ], dtype=dtype)
     m12 = np.array([
         [70, 0, 0, 0, 0, 0],
         [0, 54, 0, 0, 0, -13 * L],
@@ -198,7 +206,7 @@ def paper_mass(length: float, section: Section) -> np.ndarray:
         [0, 0, 0, 70, 0, 0],
         [0, 0, -13 * L, 0, -3 * L**2, 0],
         [0, 13 * L, 0, 0, 0, -3 * L**2],
-    ], dtype=float)
+    ], dtype=dtype)
     m22 = np.array([
         [140, 0, 0, 0, 0, 0],
         [0, 156, 0, 0, 0, -22 * L],
@@ -206,9 +214,7 @@ def paper_mass(length: float, section: Section) -> np.ndarray:
         [0, 0, 0, 140, 0, 0],
         [0, 0, 22 * L, 0, 4 * L**2, 0],
         [0, -22 * L, 0, 0, 0, 4 * L**2],
-    ], dtype=float)
-    # the torsional rows carry I_p / A: 140 I_p / A scaled by rho A L / 420 = rho I_p L / 3
-    torsion = section.rhoJ / section.rhoA
+    ], dtype=dtype)
     for m in (m11, m12, m22):
         m[3, 3] *= torsion
     m = np.block([[m11, m12], [m12.T, m22]])
@@ -246,11 +252,13 @@ def rod_matrices(nodes_s, rod_length: float, sections, mass_kind: str = "consist
     """
     s = np.asarray(nodes_s, dtype=float)
     n = s.size
-    K = np.zeros((6 * n, 6 * n))
-    M = np.zeros((6 * n, 6 * n))
-    for e, section in enumerate(sections):
-        le = (s[e + 1] - s[e]) * rod_length
+    lengths = [(s[e + 1] - s[e]) * rod_length for e in range(len(sections))]
+    ks = [stiffness(le, section) for le, section in zip(lengths, sections)]
+    ms = [element_mass(mass_kind, le, section) for le, section in zip(lengths, sections)]
+    K = np.zeros((6 * n, 6 * n), dtype=np.result_type(float, *ks))
+    M = np.zeros((6 * n, 6 * n), dtype=np.result_type(float, *ms))
+    for e, (k, m) in enumerate(zip(ks, ms)):
         sl = slice(6 * e, 6 * e + 12)
-        K[sl, sl] += stiffness(le, section)
-        M[sl, sl] += element_mass(mass_kind, le, section)
+        K[sl, sl] += k
+        M[sl, sl] += m
     return K, M

@@ -343,6 +343,28 @@ def cmd_sweep(args) -> int:
     return 1 if result.failed else 0
 
 
+def cmd_optimize(args) -> int:
+    from .optimize.output import optimize_to_folder
+
+    result, paths = optimize_to_folder(args.spec, args.out, args.starts, args.seed, args.front or 0, args.scheduler,
+                                       args.workers, progress=True, force=args.force)
+    best, stated, key = result.best, result.stated, f"f{result.problem.mode}"
+    print(f"wrote {', '.join(str(p) for p in paths)} ({len(result.starts)} starts on {result.scheduler}, "
+          f"{result.seconds:.2f} s)", file=sys.stderr)
+    print(f"stated:  worst {key} {stated['worst_f_hz']:.3f} Hz at {stated['worst_pose']}, "
+          f"mass {stated['mass_kg']:.3f} kg"
+          f"{'' if stated['feasible'] else ' (outside the box or the constraints)'}")
+    if best is None:
+        print("optimum: no start reached a feasible design (see summary.json's starts)")
+        return 1
+    print(f"optimum: worst {key} {best['worst_f_hz']:.3f} Hz at {best['worst_pose']}, mass {best['mass_kg']:.3f} kg "
+          f"({100 * (best['worst_f_hz'] / stated['worst_f_hz'] - 1):+.2f} %), active: "
+          f"{', '.join(best['active_constraints']) or 'none'}")
+    for name, value in zip(result.problem.variables, best["x"]):
+        print(f"  {name} = {value:.6g}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="srrr-pin", description=__doc__.split("\n")[0])
     sub = parser.add_subparsers(dest="command", required=True)
@@ -576,6 +598,25 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--workers", type=int, default=2, help="LocalCluster workers (default 2)")
     _add_force(p)
     p.set_defaults(func=cmd_sweep)
+
+    p = sub.add_parser("optimize", help="the design of the highest worst-case frequency over poses at a mass budget",
+                       description="Maximises the worst-case f_k over the poses of SPEC.json (see "
+                                   "docs/optimisation.md) with exact eigenvalue gradients, SLSQP and a multistart. "
+                                   "Exit status 0: a feasible optimum; 1: none found; 2: bad input.")
+    p.add_argument("spec", type=Path, metavar="SPEC.json", help="the optimisation specification")
+    p.add_argument("--out", type=Path, required=True, metavar="DIR",
+                   help="writes DIR/design.json, DIR/model.json, DIR/summary.json (and front.csv, front.png)")
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--workers", type=int, default=None, metavar="N",
+                   help="run the starts on a LocalCluster of N workers (default: serially here)")
+    g.add_argument("--scheduler", default=None, metavar="ADDRESS", help="address of a running dask scheduler")
+    p.add_argument("--front", type=int, default=None, metavar="K",
+                   help="also the front: K budgets from the lightest feasible design to the mass budget")
+    p.add_argument("--seed", type=int, default=0, help="seed of the starts' Latin hypercube (default 0)")
+    p.add_argument("--starts", type=int, default=4, metavar="N",
+                   help="starts: the stated design clipped into the box and N-1 drawn (default 4)")
+    _add_force(p)
+    p.set_defaults(func=cmd_optimize)
     return parser
 
 

@@ -1,0 +1,247 @@
+"""``srrr-pin optimize`` (issue 29): against a brute-force grid of whole solves, its constraints, bad specs, seeds.
+
+The reference of the brute-force test is computed here from whole solves only (``compute_modes`` on models built
+from the model file), never through the optimiser's code; the mass budget is the stated robot's, computed here
+from the parameters (the platform and the 12 rods).
+"""
+
+import json
+import math
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from srrr_pin.cli import main
+from srrr_pin.core.modal import compute_modes
+from srrr_pin.core.model import set_pose
+from srrr_pin.core.parameters import Parameters
+from srrr_pin.io.model_file import model_from_dict
+from srrr_pin.io.poses import read_poses
+from srrr_pin.optimize.problem import SpecError, problem_from_dict, total_mass
+
+DATA = Path(__file__).resolve().parents[2] / "srrr_pin" / "data"
+BASE = {"elements_per_rod": 2}
+BOX = {"rod_outer_diameter": [0.05, 0.09], "rod_inner_diameter": [0.03, 0.085]}
+WALL_MIN = 0.002
+GRID = 15
+
+pytestmark = pytest.mark.filterwarnings("ignore::srrr_pin.errors.ImplausibleInertiaWarning")  # the UR5 as shipped
+
+
+def stated_mass() -> float:
+    p = Parameters()
+    return p.platform_mass + 4 * sum(p.rod_mass(rod) for rod in ("AB", "BC", "CD"))
+
+
+def write_spec(folder: Path, **changes) -> Path:
+    """SPEC.json and poses.csv (five poses of the workspace: demo_poses.csv's first five) in ``folder``."""
+    lines = (DATA / "demo_poses.csv").read_text().splitlines()[:6]
+    (folder / "poses.csv").write_text("\n".join(lines) + "\n")
+    spec = {"base": BASE, "poses": "poses.csv", "variables": BOX,
+            "constraints": {"mass_max_kg": stated_mass(), "wall_min_m": WALL_MIN}, "objective": "max_min_f1"}
+    spec.update(changes)
+    path = folder / "spec.json"
+    path.write_text(json.dumps(spec))
+    return path
+
+
+def worst_f1(outer: float, inner: float, poses) -> float:
+    """min over the poses of f1 (Hz), whole solves."""
+    model = model_from_dict({**BASE, "parameters": {"rod_outer_diameter": outer, "rod_inner_diameter": inner}})
+    data = model.createData()
+    out = []
+    for pose in poses:
+        set_pose(model, data, pose)
+        out.append(compute_modes(model, data, 1)[0][0])
+    return min(out)
+
+
+@pytest.fixture(scope="module")
+def optimum(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("optimize")
+    spec = write_spec(folder)
+    out = folder / "out"
+    import time
+
+    t0 = time.perf_counter()
+    rc = main(["optimize", str(spec), "--out", str(out), "--seed", "0"])
+    seconds = time.perf_counter() - t0
+    assert rc == 0
+    return folder, spec, out, json.loads((out / "summary.json").read_text()), seconds
+
+
+def test_the_optimum_reaches_the_brute_force_grid_and_keeps_its_constraints(optimum, capsys):
+    folder, _, out, summary, seconds = optimum
+    poses = read_poses(folder / "poses.csv")
+    budget = stated_mass()
+    best, feasible = -math.inf, 0
+    for outer in np.linspace(*BOX["rod_outer_diameter"], GRID):
+        for inner in np.linspace(*BOX["rod_inner_diameter"], GRID):
+            if (outer - inner) / 2 < WALL_MIN:
+                continue
+            p = Parameters(rod_outer_diameter=outer, rod_inner_diameter=inner)
+            if p.platform_mass + 4 * sum(p.rod_mass(r) for r in ("AB", "BC", "CD")) > budget:
+                continue
+            feasible += 1
+            best = max(best, worst_f1(outer, inner, poses))
+    design = json.loads((out / "design.json").read_text())["variables"]
+    outer, inner = design["rod_outer_diameter"], design["rod_inner_diameter"]
+    stated = summary["stated"]["worst_f1_hz"]
+    with capsys.disabled():
+        print(f"\nbrute force {GRID}x{GRID} ({feasible} feasible): best worst-case f1 {best:.4f} Hz; optimum "
+              f"{summary['worst_f1_hz']:.4f} Hz at ({outer:.5f}, {inner:.5f}) m, {summary['mass_kg']:.4f} kg, "
+              f"active {summary['active_constraints']}, {seconds:.2f} s; stated {stated:.4f} Hz, "
+              f"{summary['stated']['mass_kg']:.4f} kg")
+    assert feasible > 20
+    assert summary["worst_f1_hz"] >= best * (1 - 0.005)
+    # a finer brute force where the optimum lies, on the budget's boundary: the inner diameter that spends the
+    # whole mass budget at each of 41 outer diameters (inside the box and the wall)
+    area = (budget - Parameters().platform_mass) / (4 * Parameters().density * sum(
+        Parameters().rod_length(r) for r in ("AB", "BC", "CD")))
+    boundary = -math.inf
+    for outer in np.linspace(*BOX["rod_outer_diameter"], 41):
+        inner = math.sqrt(max(outer**2 - 4 * area / math.pi, 0.0))
+        if BOX["rod_inner_diameter"][0] <= inner <= BOX["rod_inner_diameter"][1] and (outer - inner) / 2 >= WALL_MIN:
+            boundary = max(boundary, worst_f1(outer, inner, poses))
+    with capsys.disabled():
+        print(f"brute force on the mass budget's boundary (41 outer diameters): best {boundary:.4f} Hz")
+    assert summary["worst_f1_hz"] >= boundary * (1 - 0.005)
+    # its constraints, from its own numbers
+    p = Parameters(rod_outer_diameter=outer, rod_inner_diameter=inner)
+    assert p.platform_mass + 4 * sum(p.rod_mass(r) for r in ("AB", "BC", "CD")) <= budget * (1 + 1e-6)
+    assert summary["mass_kg"] <= budget * (1 + 1e-6)
+    assert (outer - inner) / 2 >= WALL_MIN - 1e-9
+    assert 0.05 <= outer <= 0.09 and 0.03 <= inner <= 0.085
+    # the optimum's worst case is the whole solves' at its design, and improves on the stated design
+    assert summary["worst_f1_hz"] == pytest.approx(worst_f1(outer, inner, poses), rel=1e-9)
+    assert stated == pytest.approx(worst_f1(0.070, 0.054, poses), rel=1e-9)
+    assert summary["worst_f1_hz"] > stated * 1.05
+    assert "mass" in summary["active_constraints"]
+
+
+def test_the_reported_worst_f1_agrees_with_modes_on_model_json(optimum, capsys):
+    folder, _, out, summary, _ = optimum
+    capsys.readouterr()
+    assert main(["modes", "--model", str(out / "model.json"), "--poses", str(folder / "poses.csv"), "--modes", "1",
+                 "--json"]) == 0
+    rows = json.loads(capsys.readouterr().out)["poses"]
+    f1 = {r["pose"]: r["freq_hz"][0] for r in rows}
+    assert min(f1.values()) == pytest.approx(summary["worst_f1_hz"], rel=1e-3)
+    assert min(f1, key=f1.get) == summary["worst_pose"]
+
+
+def test_the_summary_holds_what_the_issue_asks(optimum):
+    _, _, out, summary, _ = optimum
+    for key in ("worst_f1_hz", "worst_pose", "mass_kg", "active_constraints", "iterations", "evaluations", "seconds",
+                "stated", "starts"):
+        assert key in summary, key
+    assert len(summary["starts"]) == 4 and summary["starts"][0]["x0"] == [0.07, 0.054]
+    assert {"worst_f1_hz", "worst_pose", "mass_kg"} <= set(summary["stated"])
+    assert json.loads((out / "model.json").read_text())["parameters"]["rod_outer_diameter"] == pytest.approx(
+        summary["design"]["rod_outer_diameter"])
+
+
+def test_the_same_seed_gives_the_same_design(optimum, tmp_path):
+    _, spec, out, _, _ = optimum
+    assert main(["optimize", str(spec), "--out", str(tmp_path / "again"), "--seed", "0"]) == 0
+    assert (tmp_path / "again" / "design.json").read_bytes() == (out / "design.json").read_bytes()
+
+
+@pytest.mark.parametrize("change, key", [
+    (dict(variables={**BOX, "rod_thickness": [0.0, 1.0]}), "variables.rod_thickness"),
+    (dict(variables={**BOX, "rod_outer_diameter": [0.09, 0.05]}), "variables.rod_outer_diameter"),
+    (dict(objective="max_mean_f1"), "objective"),
+    (dict(poses="missing.csv"), "poses"),
+    (dict(constraints={"wall_min_m": WALL_MIN}), "constraints.mass_max_kg"),
+])
+def test_a_bad_spec_is_one_line_naming_the_key_before_any_work(tmp_path, capsys, monkeypatch, change, key):
+    import srrr_pin.optimize.solve as solve
+
+    def no_work(*args, **kwargs):
+        raise AssertionError("the optimisation ran")
+
+    monkeypatch.setattr(solve, "optimize", no_work)
+    spec = write_spec(tmp_path, **change)
+    capsys.readouterr()
+    assert main(["optimize", str(spec), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and key in err[0] and err[0].startswith("srrr-pin: error:"), err
+    assert not (tmp_path / "out").exists()
+
+
+def test_a_bad_out_is_refused_before_the_spec_is_read(tmp_path, capsys):
+    spec = write_spec(tmp_path, objective="nonsense")
+    (tmp_path / "taken").mkdir()
+    (tmp_path / "taken" / "mine.txt").write_text("keep")
+    assert main(["optimize", str(spec), "--out", str(tmp_path / "taken")]) == 2
+    assert "srrr-pin did not write" in capsys.readouterr().err
+    assert (tmp_path / "taken" / "mine.txt").read_text() == "keep"
+
+
+def test_the_total_mass_counts_the_effects_and_the_arm():
+    base = total_mass({})
+    assert base == pytest.approx(stated_mass(), rel=1e-12)
+    effects = [{"family": "joint_mass", "joint": "B", "m": 0.5},  # at the four limbs' B
+               {"family": "joint_mass", "joint": "C", "limb": 2, "m": 0.25},
+               {"family": "payload", "m": 2.5, "offset": [0.0, 0.0, 0.1]},
+               {"family": "point_mass", "body": "limb1.BC", "m": 0.3, "s": 0.5}]
+    assert total_mass({"effects": effects}) == pytest.approx(base + 2.0 + 0.25 + 2.5 + 0.3, rel=1e-12)
+    problem = problem_from_dict({"base": {"elements_per_rod": 2, "arm": {"robot": "ur5"}}, "poses": ["paper1"],
+                                 "variables": {"arm.mount[2]": [0.0, 0.1]},
+                                 "constraints": {"mass_max_kg": 60.0, "wall_min_m": 0.0},
+                                 "objective": "max_min_f2"})
+    assert 15.0 < problem.arm_mass_kg < 25.0  # the UR5's links (about 18.4 kg in its URDF)
+    assert problem.mass(problem.stated()) == pytest.approx(base + problem.arm_mass_kg)
+    assert problem.mode == 2
+
+
+def test_the_starts_run_on_dask_give_the_serial_design(optimum, tmp_path):
+    pytest.importorskip("dask.distributed")
+    _, spec, out, _, _ = optimum
+    assert main(["optimize", str(spec), "--out", str(tmp_path / "dask"), "--workers", "2"]) == 0
+    assert (tmp_path / "dask" / "design.json").read_bytes() == (out / "design.json").read_bytes()
+
+
+def test_the_front_spans_the_lightest_design_to_the_budget(tmp_path):
+    spec = write_spec(tmp_path)
+    out = tmp_path / "front"
+    assert main(["optimize", str(spec), "--out", str(out), "--front", "3", "--starts", "2"]) == 0
+    rows = (out / "front.csv").read_text().splitlines()
+    assert rows[0] == "budget_kg,mass_kg,worst_f_hz,rod_outer_diameter,rod_inner_diameter" and len(rows) == 4
+    values = np.array([[float(v) for v in r.split(",")] for r in rows[1:]])
+    assert np.all(values[:, 1] <= values[:, 0] * (1 + 1e-6))  # each optimum within its budget
+    assert np.all(np.diff(values[:, 2]) > 0)  # a larger budget, a stiffer robot
+    assert values[-1, 0] == pytest.approx(stated_mass())
+    assert (out / "front.png").stat().st_size > 1000
+    shutil.rmtree(out)
+
+
+def test_the_kth_mode_with_a_lowest_frequency(tmp_path):
+    """max_min_f2 (paper2's f2 is one of a repeated pair: its cluster's derivative) with f1 >= f_min everywhere."""
+    spec = write_spec(tmp_path, objective="max_min_f2",
+                      constraints={"mass_max_kg": stated_mass(), "wall_min_m": WALL_MIN, "f_min_hz": 45.0})
+    out = tmp_path / "out"
+    assert main(["optimize", str(spec), "--out", str(out), "--starts", "2"]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    d = summary["design"]
+    model = model_from_dict({**BASE, "parameters": d})
+    data = model.createData()
+    f = []
+    for pose in read_poses(tmp_path / "poses.csv"):
+        set_pose(model, data, pose)
+        f.append(compute_modes(model, data, 2)[0])
+    f = np.array(f)
+    assert summary["worst_f2_hz"] == pytest.approx(f[:, 1].min(), rel=1e-9)
+    assert f[:, 0].min() >= 45.0 * (1 - 1e-6)
+    assert summary["worst_f2_hz"] > summary["stated"]["worst_f2_hz"]
+
+
+def test_named_poses_and_spec_errors_from_the_library():
+    with pytest.raises(SpecError, match="poses"):
+        problem_from_dict({"poses": ["paper9"], "variables": BOX, "objective": "max_min_f1",
+                           "constraints": {"mass_max_kg": 30.0, "wall_min_m": WALL_MIN}})
+    with pytest.raises(SpecError, match="variables.platform_half_width"):  # not differentiable
+        problem_from_dict({"poses": ["paper1"], "variables": {"platform_half_width": [0.2, 0.3]},
+                           "objective": "max_min_f1", "constraints": {"mass_max_kg": 30.0, "wall_min_m": 0.0}})

@@ -348,17 +348,21 @@ def cmd_optimize(args) -> int:
 
     result, paths = optimize_to_folder(args.spec, args.out, args.starts, args.seed, args.front or 0, args.scheduler,
                                        args.workers, progress=True, force=args.force)
-    best, stated, key = result.best, result.stated, f"f{result.problem.mode}"
+    best, stated = result.best, result.stated
+    if result.problem.compliance:
+        key, unit, fmt = "tool compliance z", "m/N", ".4e"
+    else:
+        key, unit, fmt = f"f{result.problem.mode}", "Hz", ".3f"
     print(f"wrote {', '.join(str(p) for p in paths)} ({len(result.starts)} starts on {result.scheduler}, "
           f"{result.seconds:.2f} s)", file=sys.stderr)
-    print(f"stated:  worst {key} {stated['worst_f_hz']:.3f} Hz at {stated['worst_pose']}, "
+    print(f"stated:  worst {key} {stated['worst']:{fmt}} {unit} at {stated['worst_pose']}, "
           f"mass {stated['mass_kg']:.3f} kg"
           f"{'' if stated['feasible'] else ' (outside the box or the constraints)'}")
     if best is None:
         print("optimum: no start reached a feasible design (see summary.json's starts)")
         return 1
-    print(f"optimum: worst {key} {best['worst_f_hz']:.3f} Hz at {best['worst_pose']}, mass {best['mass_kg']:.3f} kg "
-          f"({100 * (best['worst_f_hz'] / stated['worst_f_hz'] - 1):+.2f} %), active: "
+    print(f"optimum: worst {key} {best['worst']:{fmt}} {unit} at {best['worst_pose']}, mass {best['mass_kg']:.3f} kg "
+          f"({100 * (best['worst'] / stated['worst'] - 1):+.2f} %), active: "
           f"{', '.join(best['active_constraints']) or 'none'}")
     for name, value in zip(result.problem.variables, best["x"]):
         print(f"  {name} = {value:.6g}")

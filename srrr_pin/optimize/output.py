@@ -2,7 +2,8 @@
 
 * ``design.json``: the optimum's variables (``variables``, SI) and the model file's ``parameters`` with them;
 * ``model.json``: the base model file with the optimum's values (``srrr-pin modes --model DIR/model.json``);
-* ``summary.json``: ``worst_fK_hz`` (K the objective's mode) and ``worst_pose``, ``mass_kg``, ``wall_m``,
+* ``summary.json``: ``worst_fK_hz`` (K the objective's mode; ``worst_tool_compliance_z_m_per_n`` and
+  ``worst_f1_hz`` for ``min_max_tool_compliance``) and ``worst_pose``, ``mass_kg``, ``wall_m``,
   ``active_constraints``, ``iterations``, ``evaluations`` (of the winning start; ``evaluations_total`` over all),
   ``seconds``, ``stated`` (the base design's worst f_k, pose and mass), ``starts`` (every start's result);
 * with ``--front K``: ``front.csv`` (``budget_kg, mass_kg, worst_f_hz``, the variables) and ``front.png``.
@@ -31,18 +32,22 @@ def _json(value):
 def summary(result: OptimizeResult) -> dict:
     """The content of summary.json."""
     p, best = result.problem, result.best
-    key = f"worst_f{p.mode}_hz"
+    key = "worst_tool_compliance_z_m_per_n" if p.compliance else f"worst_f{p.mode}_hz"
+    per_pose = "tool_compliance_z_m_per_n_per_pose" if p.compliance else "f_hz_per_pose"
     out = dict(objective=p.objective, variables=list(p.variables), bounds=[list(b) for b in zip(p.lower, p.upper)],
                constraints=dict(mass_max_kg=p.mass_max_kg, wall_min_m=p.wall_min_m, f_min_hz=p.f_min_hz),
                poses=[pose.name for pose in p.poses], feasible=best is not None)
     if best is not None:
-        out.update({key: best["worst_f_hz"], "worst_pose": best["worst_pose"], "f_hz_per_pose": best["f_k_hz"],
-                    "mass_kg": best["mass_kg"], "wall_m": best["wall_m"],
+        out.update({key: best["worst"], "worst_pose": best["worst_pose"],
+                    per_pose: best.get("c_m_per_n", best["f_k_hz"]), "mass_kg": best["mass_kg"],
+                    "wall_m": best["wall_m"],
                     "design": dict(zip(p.variables, best["x"])), "active_constraints": best["active_constraints"],
                     "start": best["start"], "iterations": best["iterations"], "evaluations": best["evaluations"],
-                    "improvement": best["worst_f_hz"] / result.stated["worst_f_hz"] - 1.0})
+                    "improvement": _improvement(p, best["worst"], result.stated["worst"])})
+        if p.compliance:
+            out["worst_f1_hz"] = best["worst_f_hz"]
     s = result.stated
-    out["stated"] = {key: s["worst_f_hz"], "worst_pose": s["worst_pose"], "f_hz_per_pose": s["f_k_hz"],
+    out["stated"] = {key: s["worst"], "worst_pose": s["worst_pose"], per_pose: s.get("c_m_per_n", s["f_k_hz"]),
                      "mass_kg": s["mass_kg"], "wall_m": s["wall_m"], "design": dict(zip(p.variables, s["x"])),
                      "inside_box": s["inside_box"], "feasible": s["feasible"]}
     out.update(evaluations_total=sum(r.get("evaluations", 0) for r in result.starts), seconds=result.seconds,
@@ -50,9 +55,20 @@ def summary(result: OptimizeResult) -> dict:
     if result.front:
         out["lightest"] = result.lightest
         out["front"] = [dict(budget_kg=f["budget_kg"], **({} if f["best"] is None else dict(
-            mass_kg=f["best"]["mass_kg"], worst_f_hz=f["best"]["worst_f_hz"], x=f["best"]["x"])))
+            mass_kg=f["best"]["mass_kg"], **{_front_column(p): f["best"]["worst"]}, x=f["best"]["x"])))
             for f in result.front]
     return out
+
+
+def _improvement(problem, optimum: float, stated: float) -> float:
+    """The optimum's gain on the stated design: f_opt / f_stated - 1, or for the compliance 1 - c_opt / c_stated
+    (the share of the worst compliance removed); positive when the optimum is better."""
+    return 1.0 - optimum / stated if problem.compliance else optimum / stated - 1.0
+
+
+def _front_column(problem) -> str:
+    """front.csv's column of the worst case: ``worst_f_hz``, or ``worst_tool_compliance_z_m_per_n``."""
+    return "worst_tool_compliance_z_m_per_n" if problem.compliance else "worst_f_hz"
 
 
 def write_folder(out_dir, result: OptimizeResult) -> list:
@@ -79,11 +95,11 @@ def _write(folder: Path, result: OptimizeResult) -> list:
     if result.front:
         with (folder / "front.csv").open("w", newline="") as fh:
             w = csv.writer(fh)
-            w.writerow(["budget_kg", "mass_kg", "worst_f_hz", *p.variables])
+            w.writerow(["budget_kg", "mass_kg", _front_column(p), *p.variables])
             for f in result.front:
                 b = f["best"]
                 w.writerow([repr(f["budget_kg"])] + (["", ""] + [""] * len(p.variables) if b is None else
-                                                     [repr(b["mass_kg"]), repr(b["worst_f_hz"]),
+                                                     [repr(b["mass_kg"]), repr(b["worst"]),
                                                       *(repr(v) for v in b["x"])]))
         _plot_front(folder / "front.png", result)
         names += ["front.csv", "front.png"]
@@ -98,11 +114,12 @@ def _plot_front(path: Path, result: OptimizeResult) -> None:
 
     pts = [f["best"] for f in result.front if f["best"] is not None]
     fig, ax = plt.subplots(figsize=(5.5, 4))
-    ax.plot([b["mass_kg"] for b in pts], [b["worst_f_hz"] for b in pts], "o-", label="optimum at each budget")
+    ax.plot([b["mass_kg"] for b in pts], [b["worst"] for b in pts], "o-", label="optimum at each budget")
     s = result.stated
-    ax.plot([s["mass_kg"]], [s["worst_f_hz"]], "s", color="C3", label="stated design")
+    ax.plot([s["mass_kg"]], [s["worst"]], "s", color="C3", label="stated design")
     ax.set_xlabel("total mass (kg)")
-    ax.set_ylabel(f"worst-case f{result.problem.mode} over the poses (Hz)")
+    ax.set_ylabel("worst-case tool compliance along z over the poses (m/N)" if result.problem.compliance
+                  else f"worst-case f{result.problem.mode} over the poses (Hz)")
     ax.grid(True, alpha=0.3)
     ax.legend()
     fig.tight_layout()

@@ -9,14 +9,16 @@ SPEC.json (docs/optimisation.md)::
      "objective": "max_min_f1"}
 
 * ``base``: a model file's content (:func:`srrr_pin.io.model_file.model_from_dict`), default the stated robot.
-* ``poses``: a pose file (relative to SPEC.json's folder, :func:`srrr_pin.io.poses.read_poses`) or a list of
-  named poses (``["paper1", "paper2"]``).
+* ``poses``: a pose file (relative to SPEC.json's folder, :func:`srrr_pin.io.poses.read_poses`), a list of
+  named poses (``["paper1", "paper2"]``), or a workspace grid as ``srrr-pin sweep`` takes it
+  (``{"grid": {"pose": "paper1", "xy_range": "-0.1:0.1:0.05", "z": 0.35}}``, :func:`grid_poses_of`).
 * ``variables``: name -> ``[lo, hi]``, names as a model file names its numbers
   (:mod:`srrr_pin.optimize.variables`), each differentiable (:func:`~srrr_pin.optimize.derivatives.check_variable`).
 * ``constraints``: ``mass_max_kg`` (the total mass, :func:`total_mass`), ``wall_min_m`` (the tube's wall
   ``(outer - inner) / 2``), optional ``f_min_hz`` (f1 at every pose at least this).
 * ``objective``: ``max_min_f1`` or ``max_min_fK`` (K an integer >= 1): the K-th frequency's worst case over the
-  poses, maximised.
+  poses, maximised; or ``min_max_tool_compliance`` (a model with an arm): the tool frame's static compliance along
+  its z (m/N, what ``srrr-pin map --quantity tool_compliance_z`` maps), its worst case over the poses minimised.
 
 Every error is a :class:`SpecError` naming the key, raised by :func:`load_problem` before any solve.
 """
@@ -34,6 +36,8 @@ from ..errors import SrrrPinError
 SPEC_KEYS = ("base", "poses", "variables", "constraints", "objective")
 CONSTRAINT_KEYS = ("mass_max_kg", "wall_min_m", "f_min_hz")
 _OBJECTIVE = re.compile(r"max_min_f(?P<k>[1-9]\d*)")
+#: The hybrid's objective: the worst tool compliance along the tool's z over the poses, minimised.
+COMPLIANCE = "min_max_tool_compliance"
 
 
 class SpecError(SrrrPinError):
@@ -60,6 +64,8 @@ class Problem:
         The arm's links' mass (0 without an arm); no variable changes it.
     source : str
         Names the spec in messages.
+    compliance : bool
+        The objective is :data:`COMPLIANCE` (``mode`` is then 1, for ``f_min_hz``).
     """
 
     base: dict
@@ -73,10 +79,11 @@ class Problem:
     mode: int
     arm_mass_kg: float = 0.0
     source: str = "spec"
+    compliance: bool = False
 
     @property
     def objective(self) -> str:
-        return f"max_min_f{self.mode}"
+        return COMPLIANCE if self.compliance else f"max_min_f{self.mode}"
 
     def design(self, x) -> dict:
         """The model file at variable values ``x`` (SI)."""
@@ -137,6 +144,35 @@ def arm_mass(model) -> float:
     return float(sum(v[0] for v in _urdf_links(Path(model.arm.urdf)).values()))
 
 
+def grid_poses_of(poses: dict, parameters, where: str, check_reach: bool = True) -> list:
+    """The poses of a workspace grid ``{"grid": {"pose": ..., "z": ..., "xy_range": ...}}``, as ``srrr-pin sweep``
+    and ``srrr-pin map`` take it: checked by the sweep's own parser (:func:`srrr_pin.studies.sweep.expand`), then
+    o at every (x, y) of ``xy_range`` (x and y alike) on the plane z (default the named pose's paper plane), the
+    feet and orientation of the named pose, x major; every point checked by the inverse kinematics.
+
+    Raises
+    ------
+    SpecError
+        A key other than ``grid``, a bad grid (the sweep's message), an unreachable grid point.
+    """
+    from ..core.kinematics import named_pose
+    from ..studies.sweep import expand
+    from ..studies.workspace import DEFAULT_Z, check_reachable, grid_poses, parse_range
+
+    if set(poses) != {"grid"}:
+        raise SpecError(f"{where}: a workspace grid is an object with the one key 'grid', got keys {sorted(poses)}")
+    try:
+        _, settings = expand({"grid": poses["grid"]}, where)
+        g = settings["grid"]
+        xs = parse_range(g["xy_range"], "grid.xy_range")
+        out = grid_poses(named_pose(g["pose"], parameters), xs, xs, DEFAULT_Z[g["pose"]] if g["z"] is None else g["z"])
+        if check_reach:
+            check_reachable(out, parameters)
+    except SrrrPinError as exc:
+        raise SpecError(str(exc) if str(exc).startswith(where) else f"{where}: grid: {exc}") from None
+    return out
+
+
 def _number(value, where: str, positive: bool = False) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
         raise SpecError(f"{where}: must be a finite number, got {value!r}")
@@ -180,11 +216,12 @@ def problem_from_dict(spec, folder=".", source: str = "spec") -> Problem:
         raise SpecError(f"{source}: {missing[0]}: missing (give {', '.join(missing)})")
     # objective
     objective = spec["objective"]
+    compliance = objective == COMPLIANCE
     m = _OBJECTIVE.fullmatch(objective) if isinstance(objective, str) else None
-    if m is None:
-        raise SpecError(f"{source}: objective: unknown objective {objective!r}; give max_min_f1 or max_min_fK "
-                        "(K an integer >= 1, e.g. max_min_f2)")
-    mode = int(m["k"])
+    if m is None and not compliance:
+        raise SpecError(f"{source}: objective: unknown objective {objective!r}; give max_min_f1, max_min_fK "
+                        f"(K an integer >= 1, e.g. max_min_f2) or {COMPLIANCE}")
+    mode = 1 if compliance else int(m["k"])
     # base
     base = spec.get("base", {})
     if not isinstance(base, dict):
@@ -194,6 +231,8 @@ def problem_from_dict(spec, folder=".", source: str = "spec") -> Problem:
         model = model_from_dict(base, f"{source}: base")
     except SrrrPinError as exc:
         raise SpecError(str(exc)) from None
+    if compliance and model.arm is None:
+        raise SpecError(f"{source}: objective: {COMPLIANCE} needs a model with an arm (give base.arm)")
     if mode > model.n_dof:
         raise SpecError(f"{source}: objective: {objective} asks for mode {mode}, the model has {model.n_dof}")
     # constraints
@@ -267,8 +306,41 @@ def problem_from_dict(spec, folder=".", source: str = "spec") -> Problem:
             raise SpecError(f"{source}: poses: {exc}") from None
         if len(set(poses)) != len(poses):
             raise SpecError(f"{source}: poses: a named pose is given twice")
+    elif isinstance(poses, dict):
+        pose_list = grid_poses_of(poses, model.parameters, f"{source}: poses", check_reach="L_" not in "".join(names))
     else:
-        raise SpecError(f"{source}: poses: give a pose file (relative to SPEC.json's folder) or a list of named "
-                        f"poses, got {poses!r}")
+        raise SpecError(f"{source}: poses: give a pose file (relative to SPEC.json's folder), a list of named "
+                        f"poses or a workspace grid ({{\"grid\": {{\"pose\": \"paper1\", \"xy_range\": ...}}}}), "
+                        f"got {poses!r}")
+    if compliance:
+        for name in names:
+            _check_tool_map_fixed(base, model, name, pose_list[0], f"{source}: variables.{name}")
     return Problem(base, tuple(pose_list), tuple(names), tuple(lower), tuple(upper), mass_max, wall_min, f_min,
-                   mode, arm_mass(model), source)
+                   mode, arm_mass(model), source, compliance)
+
+
+def _check_tool_map_fixed(base: dict, model, name: str, pose, where: str) -> None:
+    """Refuse, for :data:`COMPLIANCE`, a variable that moves the tool map G (the arm's mount, a length): the
+    compliance's gradient -u^T (dK/dx) u holds G fixed.  Checked at ``pose``: G of the base and of the base with
+    the variable 1e-3 (relative) away must agree to 1e-12."""
+    import warnings
+
+    import numpy as np
+
+    from ..arm.hybrid import tool_map
+    from ..core.model import set_pose
+    from ..io.model_file import model_from_dict
+    from .variables import variable_value, with_value
+
+    value = variable_value(base, name)
+    step = 1e-3 * abs(value) if value else 1e-6
+    maps = []
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        for m in (model, model_from_dict(with_value(base, name, value + step), where)):
+            data = m.createData()
+            set_pose(m, data, pose)
+            maps.append(tool_map(m, data).toarray())
+    if not np.allclose(maps[0], maps[1], rtol=0.0, atol=1e-12 * max(1.0, np.abs(maps[0]).max())):
+        raise SpecError(f"{where}: moves the tool map (the tool's place on the robot); {COMPLIANCE} takes only "
+                        "variables that change the stiffness (a diameter, E, an effect's stiffness, ...)")

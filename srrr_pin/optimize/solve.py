@@ -14,6 +14,10 @@ a repeated pair at f_k is differentiated as its cluster).  The mass is cheap (no
 :func:`~srrr_pin.optimize.problem.total_mass`) and its gradient is a central difference of the mass function
 (exact for its quadratic dependence on the diameters, to round-off); the wall is linear, differentiated by hand.
 
+``min_max_tool_compliance`` turns the epigraph over: minimise s subject to s - c(x, pose_i) / c_ref >= 0, c the tool
+frame's compliance along its z (c = s^T K^-1 s, s the tool map's z row) with its exact gradient -u^T (dK/dx) u,
+u = K^-1 s (:meth:`Evaluator._compliance`); the f_min constraint is then scaled by f_min (:func:`frequency_scale`).
+
 Multistart: start 0 is the stated design clipped into the box, starts 1 .. N-1 a Latin hypercube drawn from
 ``numpy.random.default_rng(seed)``; a start whose wall is below the minimum has its inner diameter (or its outer)
 moved to the minimum wall first.  Each start is one task (:func:`run_start`), serial or on Dask as
@@ -60,6 +64,8 @@ class Evaluation:
     df_k: np.ndarray  # (p, v), Hz per unit
     f_1: np.ndarray  # (p,)
     df_1: np.ndarray  # (p, v)
+    c: np.ndarray | None = None  # (p,) the tool compliance along z (m/N), min_max_tool_compliance
+    dc: np.ndarray | None = None  # (p, v), m/N per unit
 
 
 @dataclass
@@ -91,6 +97,13 @@ class Evaluator:
             except SrrrPinError as exc:
                 raise _InvalidDesignError(str(exc)) from None
             data = model.createData()
+            if p.compliance:
+                out = self._compliance(model, data)
+                self.count += 1
+                if len(self._cache) > 64:
+                    self._cache.clear()
+                self._cache[key] = out
+                return out
             k = p.mode - 1
             rows = []
             for pose in p.poses:
@@ -104,6 +117,45 @@ class Evaluator:
             self._cache.clear()
         self._cache[key] = out
         return out
+
+    def _compliance(self, model, data) -> Evaluation:
+        """The tool compliance along z at every pose and its exact gradient, c = s^T K^-1 s with s the tool map's
+        z row, dc/dx = -u^T (dK/dx) u (u = K^-1 s; the tool map does not depend on the variables, checked when the
+        spec was read); f1 at every pose (its gradient with ``f_min_hz`` only)."""
+        import scipy.sparse as sp
+        import scipy.sparse.linalg as spla
+
+        from ..arm.hybrid import tool_map
+        from ..core.assembly import assemble
+        from ..core.modal import compute_modes
+        from ..core.model import set_pose
+        from .derivatives import compute_frequency_derivatives, matrix_derivatives
+
+        p = self.problem
+        c, dc, f1, df1 = [], [], [], []
+        for pose in p.poses:
+            set_pose(model, data, pose)
+            assemble(model, data)
+            s = tool_map(model, data).toarray()[2]
+            K = sp.csc_matrix(data.K) if sp.issparse(data.K) else np.asarray(data.K)
+            u = spla.splu(K).solve(s) if sp.issparse(K) else np.linalg.solve(K, s)
+            c.append(float(s @ u))
+            dc.append([-float(u @ (matrix_derivatives(model, data, v)[0] @ u)) for v in p.variables])
+            if p.f_min_hz is not None:
+                d = compute_frequency_derivatives(model, data, p.variables, n_modes=1)
+                f1.append(d.freq_hz[0])
+                df1.append(d.frequency_derivatives[:, 0])
+            else:
+                f1.append(compute_modes(model, data, 1)[0][0])
+                df1.append(np.zeros(len(p.variables)))
+        f1, df1 = np.array(f1), np.array(df1)
+        return Evaluation(f1, df1, f1, df1, np.array(c), np.array(dc))
+
+
+def frequency_scale(problem: Problem, ref: float) -> float:
+    """The scale (Hz) of the f_min constraint: the reference worst case ``ref`` of a frequency objective, f_min
+    itself for :data:`~srrr_pin.optimize.problem.COMPLIANCE` (whose ``ref`` is a compliance)."""
+    return float(problem.f_min_hz) if problem.compliance and problem.f_min_hz else ref
 
 
 def mass_gradient(problem: Problem, x) -> np.ndarray:
@@ -172,11 +224,21 @@ def starts(problem: Problem, n: int, seed: int) -> list:
 
 
 def worst_case(problem: Problem, x, evaluator: Evaluator | None = None) -> dict:
-    """The worst-case f_k over the poses at ``x`` (whole solves through the evaluator), its pose, the mass, wall."""
+    """The worst case over the poses at ``x`` (whole solves through the evaluator), its pose, the mass, wall.
+
+    ``worst`` is the objective's worst case: the lowest f_k (Hz; also ``worst_f_hz``), or for
+    :data:`~srrr_pin.optimize.problem.COMPLIANCE` the highest tool compliance along z (m/N; also
+    ``worst_c_m_per_n``, with ``c_m_per_n`` per pose, and ``worst_f_hz`` the lowest f1 beside it).
+    """
     e = (evaluator or Evaluator(problem))(x)
+    common = dict(min_f1_hz=float(e.f_1.min()), mass_kg=problem.mass(x), wall_m=problem.wall(x))
+    if problem.compliance:
+        i = int(np.argmax(e.c))
+        return dict(worst=float(e.c[i]), worst_c_m_per_n=float(e.c[i]), worst_pose=problem.poses[i].name,
+                    c_m_per_n=e.c.tolist(), worst_f_hz=float(e.f_1.min()), f_k_hz=e.f_1.tolist(), **common)
     i = int(np.argmin(e.f_k))
-    return dict(worst_f_hz=float(e.f_k[i]), worst_pose=problem.poses[i].name, f_k_hz=e.f_k.tolist(),
-                min_f1_hz=float(e.f_1.min()), mass_kg=problem.mass(x), wall_m=problem.wall(x))
+    return dict(worst=float(e.f_k[i]), worst_f_hz=float(e.f_k[i]), worst_pose=problem.poses[i].name,
+                f_k_hz=e.f_k.tolist(), **common)
 
 
 def feasible(problem: Problem, x, point: dict, budget: float, f_ref: float) -> bool:
@@ -220,12 +282,16 @@ def run_start(problem: Problem, u0, budget: float, f_ref: float, index: int = 0)
     span = np.array(problem.upper) - np.array(problem.lower)
     v = len(problem.variables)
     grad_wall = wall_gradient(problem)
+    fs = frequency_scale(problem, f_ref)
 
-    def freq_con(z):
-        return ev(to_x(problem, z[:v])).f_k / f_ref - z[v]
+    def freq_con(z):  # f_k / f_ref - s >= 0; with the compliance s - c / c_ref >= 0 (f_ref is then c_ref)
+        e = ev(to_x(problem, z[:v]))
+        return z[v] - e.c / f_ref if problem.compliance else e.f_k / f_ref - z[v]
 
     def freq_jac(z):
         e = ev(to_x(problem, z[:v]))
+        if problem.compliance:
+            return np.hstack([-e.dc * span / f_ref, np.ones((len(problem.poses), 1))])
         return np.hstack([e.df_k * span / f_ref, -np.ones((len(problem.poses), 1))])
 
     constraints = [dict(type="ineq", fun=freq_con, jac=freq_jac),
@@ -239,20 +305,22 @@ def run_start(problem: Problem, u0, budget: float, f_ref: float, index: int = 0)
     if problem.f_min_hz is not None:
         fmin = problem.f_min_hz
         constraints.append(dict(
-            type="ineq", fun=lambda z: ev(to_x(problem, z[:v])).f_1 / f_ref - fmin / f_ref,
-            jac=lambda z: np.hstack([ev(to_x(problem, z[:v])).df_1 * span / f_ref,
+            type="ineq", fun=lambda z: ev(to_x(problem, z[:v])).f_1 / fs - fmin / fs,
+            jac=lambda z: np.hstack([ev(to_x(problem, z[:v])).df_1 * span / fs,
                                      np.zeros((len(problem.poses), 1))])))
     out = dict(start=index, u0=[float(a) for a in u0], x0=to_x(problem, u0).tolist(), status="ok", error=None)
     try:
-        s0 = float(ev(to_x(problem, u0)).f_k.min() / f_ref)
-        res = minimize(lambda z: -z[v], np.append(u0, s0), jac=lambda z: np.append(np.zeros(v), -1.0),
+        e0 = ev(to_x(problem, u0))
+        sign = 1.0 if problem.compliance else -1.0  # minimise s (the compliance) or -s (a frequency)
+        s0 = float(e0.c.max() / f_ref if problem.compliance else e0.f_k.min() / f_ref)
+        res = minimize(lambda z: sign * z[v], np.append(u0, s0), jac=lambda z: np.append(np.zeros(v), sign),
                        method="SLSQP", bounds=[(0.0, 1.0)] * v + [(0.0, None)], constraints=constraints,
                        options=dict(maxiter=MAX_ITER, ftol=FTOL))
         x = to_x(problem, res.x[:v])
         point = worst_case(problem, x, ev)
         out.update(x=x.tolist(), iterations=int(res.nit), evaluations=ev.count, converged=bool(res.success),
-                   message=str(res.message), feasible=feasible(problem, x, point, budget, f_ref),
-                   active_constraints=active_constraints(problem, x, point, budget, f_ref), **point)
+                   message=str(res.message), feasible=feasible(problem, x, point, budget, fs),
+                   active_constraints=active_constraints(problem, x, point, budget, fs), **point)
     except (_InvalidDesignError, SrrrPinError) as exc:
         out.update(status="failed", error=f"{type(exc).__name__}: {exc}", feasible=False, evaluations=ev.count)
     out["seconds"] = time.perf_counter() - t0
@@ -270,14 +338,17 @@ def warm_up() -> str:
     return "ready"
 
 
-def best_of(results: list) -> dict | None:
-    """The best feasible start: the highest worst-case f_k (the lowest start among those within :data:`TIE_RTOL` of
-    it); None if none is feasible."""
+def best_of(results: list, minimise: bool = False) -> dict | None:
+    """The best feasible start: the highest worst-case f_k, or with ``minimise`` the lowest worst-case compliance
+    (the lowest start among those within :data:`TIE_RTOL` of it); None if none is feasible."""
     ok = [r for r in results if r["status"] == "ok" and r["feasible"]]
     if not ok:
         return None
-    top = max(r["worst_f_hz"] for r in ok)  # starts that reach the same optimum to 1e-9: the first of them
-    return min((r for r in ok if r["worst_f_hz"] >= top * (1 - TIE_RTOL)), key=lambda r: r["start"])
+    if minimise:
+        top = min(r["worst"] for r in ok)
+        return min((r for r in ok if r["worst"] <= top * (1 + TIE_RTOL)), key=lambda r: r["start"])
+    top = max(r["worst"] for r in ok)  # starts that reach the same optimum to 1e-9: the first of them
+    return min((r for r in ok if r["worst"] >= top * (1 - TIE_RTOL)), key=lambda r: r["start"])
 
 
 @dataclass
@@ -368,6 +439,7 @@ def lightest_design(problem: Problem, f_ref: float) -> dict:
     v = len(problem.variables)
     span = np.array(problem.upper) - np.array(problem.lower)
     ev = Evaluator(problem)
+    fs = frequency_scale(problem, f_ref)
     m0 = problem.mass(problem.stated())
     constraints = []
     u0 = starts(problem, 1, 0)[0]
@@ -378,8 +450,8 @@ def lightest_design(problem: Problem, f_ref: float) -> dict:
                                 jac=lambda u: (grad_wall * span / w)[None, :]))
     if problem.f_min_hz is not None:
         fmin = problem.f_min_hz
-        constraints.append(dict(type="ineq", fun=lambda u: (ev(to_x(problem, u)).f_1 - fmin) / f_ref,
-                                jac=lambda u: ev(to_x(problem, u)).df_1 * span / f_ref))
+        constraints.append(dict(type="ineq", fun=lambda u: (ev(to_x(problem, u)).f_1 - fmin) / fs,
+                                jac=lambda u: ev(to_x(problem, u)).df_1 * span / fs))
     res = minimize(lambda u: problem.mass(to_x(problem, u)) / m0, u0,
                    jac=lambda u: mass_gradient(problem, to_x(problem, u)) * span / m0, method="SLSQP",
                    bounds=[(0.0, 1.0)] * v, constraints=constraints, options=dict(maxiter=MAX_ITER, ftol=1e-12))
@@ -406,10 +478,10 @@ def optimize(problem: Problem, n_starts: int = 4, seed: int = 0, front: int = 0,
     x_stated = np.array(problem.stated())
     stated_ev = Evaluator(problem)
     stated = worst_case(problem, x_stated, stated_ev)
-    f_ref = stated["worst_f_hz"]
+    f_ref = stated["worst"]
     inside = bool(np.all(x_stated >= np.array(problem.lower)) and np.all(x_stated <= np.array(problem.upper)))
-    stated.update(x=x_stated.tolist(), inside_box=inside,
-                  feasible=inside and feasible(problem, x_stated, stated, problem.mass_max_kg, f_ref))
+    stated.update(x=x_stated.tolist(), inside_box=inside, feasible=inside and feasible(
+        problem, x_stated, stated, problem.mass_max_kg, frequency_scale(problem, f_ref)))
     t0 = time.perf_counter()
     with Runner(scheduler, workers, progress) as runner:
         results = runner.map(problem, us, problem.mass_max_kg, f_ref)
@@ -419,7 +491,8 @@ def optimize(problem: Problem, n_starts: int = 4, seed: int = 0, front: int = 0,
             budgets = np.linspace(lightest["mass_kg"] * (1 + 1e-9), problem.mass_max_kg, front)
             for i, budget in enumerate(budgets[:-1]):
                 run = runner.map(problem, us, float(budget), f_ref, desc=f"front {i + 1}/{front}")
-                points.append(dict(budget_kg=float(budget), best=best_of(run)))
-            points.append(dict(budget_kg=float(problem.mass_max_kg), best=best_of(results)))
+                points.append(dict(budget_kg=float(budget), best=best_of(run, problem.compliance)))
+            points.append(dict(budget_kg=float(problem.mass_max_kg), best=best_of(results, problem.compliance)))
     seconds = time.perf_counter() - t0
-    return OptimizeResult(problem, best_of(results), stated, results, seconds, runner.label, seed, points, lightest)
+    return OptimizeResult(problem, best_of(results, problem.compliance), stated, results, seconds, runner.label, seed,
+                          points, lightest)

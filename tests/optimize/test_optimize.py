@@ -7,6 +7,7 @@ from the parameters (the platform and the 12 rods).
 
 import json
 import math
+import re
 import shutil
 from pathlib import Path
 
@@ -155,6 +156,9 @@ def test_the_same_seed_gives_the_same_design(optimum, tmp_path):
     (dict(objective="max_mean_f1"), "objective"),
     (dict(poses="missing.csv"), "poses"),
     (dict(constraints={"wall_min_m": WALL_MIN}), "constraints.mass_max_kg"),
+    (dict(poses={"grid": {"pose": "paper3"}}), "poses: grid.pose"),
+    (dict(poses={"grid": {"pose": "paper1", "xy_range": "-0.1:0.1:0.03"}}), "poses: grid.xy_range"),
+    (dict(poses={"grid": {"pose": "paper1", "xy_range": "-0.6:0.6:0.6"}}), "poses: grid: grid point"),
 ])
 def test_a_bad_spec_is_one_line_naming_the_key_before_any_work(tmp_path, capsys, monkeypatch, change, key):
     import srrr_pin.optimize.solve as solve
@@ -245,3 +249,100 @@ def test_named_poses_and_spec_errors_from_the_library():
     with pytest.raises(SpecError, match="variables.platform_half_width"):  # not differentiable
         problem_from_dict({"poses": ["paper1"], "variables": {"platform_half_width": [0.2, 0.3]},
                            "objective": "max_min_f1", "constraints": {"mass_max_kg": 30.0, "wall_min_m": 0.0}})
+
+
+def test_a_workspace_grid_as_poses_is_the_map_commands_grid(tmp_path):
+    """``poses`` as ``{"grid": ...}`` (the sweep's and map's grid): the optimum's worst case is the minimum of the
+    exact f1 map (``compute_map``, what ``srrr-pin map --exact`` computes) of its design over the same grid."""
+    from srrr_pin.studies.workspace import compute_map, parse_range
+
+    grid = {"pose": "paper1", "xy_range": "-0.1:0.1:0.1", "z": 0.38}
+    spec = write_spec(tmp_path, poses={"grid": grid})
+    out = tmp_path / "out"
+    assert main(["optimize", str(spec), "--out", str(out), "--starts", "1"]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert len(summary["poses"]) == 9 and len(set(summary["poses"])) == 9
+    xs = parse_range(grid["xy_range"])
+    for key, design in (("stated", {}), (None, summary["design"])):
+        wmap = compute_map(model_from_dict({**BASE, "parameters": design}), "paper1", xs, xs, z=0.38, n_modes=1,
+                           exact=True)
+        reported = summary["stated"]["worst_f1_hz"] if key else summary["worst_f1_hz"]
+        assert reported == pytest.approx(wmap.freq_hz.min(), rel=1e-9)
+    assert summary["worst_f1_hz"] > summary["stated"]["worst_f1_hz"] * 1.05
+    assert summary["mass_kg"] <= stated_mass() * (1 + 1e-6)
+
+
+HYBRID = {"elements_per_rod": 2, "arm": {"robot": "ur5"},
+          "effects": [{"family": "joint_compliance", "joint": "B", "limb": "all", "k": 8.0e4}]}
+
+
+def tool_compliance_z(base: dict, values: dict, pose) -> float:
+    """The tool frame's static compliance along its z (m/N) by a whole static solve (``tool_compliance``) of the
+    model file ``base`` with ``values`` (variable name -> value)."""
+    from srrr_pin.arm.hybrid import tool_compliance
+    from srrr_pin.optimize.variables import with_value
+
+    for name, value in values.items():
+        base = with_value(base, name, value)
+    model = model_from_dict(base)
+    data = model.createData()
+    set_pose(model, data, pose)
+    return float(tool_compliance(model, data)[2, 2])
+
+
+def test_the_tool_compliance_gradient_matches_central_differences_of_whole_static_solves():
+    """dc/dx = -u^T (dK/dx) u, u = K^-1 s, for a diameter, E and a drive's stiffness, at paper1 and paper2."""
+    from srrr_pin.optimize.solve import Evaluator
+
+    variables = {"rod_outer_diameter": [0.05, 0.09], "rod_inner_diameter": [0.03, 0.085], "E": [6.5e10, 8e10],
+                 "effects[0].k": [1e4, 1e6]}
+    problem = problem_from_dict({"base": HYBRID, "poses": ["paper1", "paper2"], "variables": variables,
+                                 "constraints": {"mass_max_kg": 60.0, "wall_min_m": WALL_MIN},
+                                 "objective": "min_max_tool_compliance"}, ".")
+    x = np.array(problem.stated())
+    e = Evaluator(problem)(x)
+    for i, pose in enumerate(problem.poses):
+        assert e.c[i] == pytest.approx(tool_compliance_z(HYBRID, {}, pose), rel=1e-12)
+        for j, name in enumerate(problem.variables):
+            h = 1e-4 * abs(x[j])
+            up = tool_compliance_z(HYBRID, {name: x[j] + h}, pose)
+            down = tool_compliance_z(HYBRID, {name: x[j] - h}, pose)
+            fd = (up - down) / (2 * h)
+            assert abs(e.dc[i, j] - fd) <= 1e-5 * abs(fd), (pose.name, name, e.dc[i, j], fd)
+
+
+def test_min_max_tool_compliance_lowers_the_worst_compliance_within_the_budget(tmp_path, capsys):
+    """The hybrid's tube problem on the compliance: the optimum's worst compliance is the whole static solves' at
+    its design, below the stated design's, inside its mass budget (the stated robot's with the arm) and wall."""
+    spec = write_spec(tmp_path, base=HYBRID, poses=["paper1", "paper2"], objective="min_max_tool_compliance")
+    spec_obj = json.loads(spec.read_text())
+    problem = problem_from_dict(spec_obj, tmp_path)
+    budget = problem.mass(problem.stated())  # the stated robot with its arm and effect
+    spec_obj["constraints"]["mass_max_kg"] = budget
+    spec.write_text(json.dumps(spec_obj))
+    out = tmp_path / "out"
+    assert main(["optimize", str(spec), "--out", str(out), "--starts", "2"]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    printed = capsys.readouterr().out.splitlines()
+    assert printed[0].startswith("stated:  worst tool compliance z ") and printed[0].endswith(" kg")
+    assert f"{summary['worst_tool_compliance_z_m_per_n']:.4e} m/N" in printed[1]  # the compliance, not f1
+    c_opt, c_stated = summary["worst_tool_compliance_z_m_per_n"], summary["stated"]["worst_tool_compliance_z_m_per_n"]
+    d = summary["design"]
+    whole = [tool_compliance_z(HYBRID, d, pose) for pose in problem.poses]
+    assert c_opt == pytest.approx(max(whole), rel=1e-9)
+    assert c_stated == pytest.approx(max(tool_compliance_z(HYBRID, {}, p) for p in problem.poses), rel=1e-9)
+    assert c_opt < c_stated and summary["improvement"] == pytest.approx(1 - c_opt / c_stated)
+    assert summary["mass_kg"] <= budget * (1 + 1e-6)
+    assert (d["rod_outer_diameter"] - d["rod_inner_diameter"]) / 2 >= WALL_MIN - 1e-9
+    assert summary["objective"] == "min_max_tool_compliance" and "worst_f1_hz" in summary
+
+
+@pytest.mark.parametrize("base, variables, key", [
+    (BASE, BOX, "objective"),  # no arm
+    (HYBRID, {"arm.mount[2]": [0.0, 0.1]}, "variables.arm.mount[2]"),  # moves the tool
+])
+def test_min_max_tool_compliance_refuses_what_it_cannot_differentiate(base, variables, key):
+    with pytest.raises(SpecError, match=re.escape(key)):
+        problem_from_dict({"base": base, "poses": ["paper1"], "variables": variables,
+                           "constraints": {"mass_max_kg": 60.0, "wall_min_m": WALL_MIN},
+                           "objective": "min_max_tool_compliance"})

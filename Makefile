@@ -8,7 +8,7 @@ BIN     = $(VENV)/bin
 DEB_PACKAGES = libblas3 liblapack3 chromium
 OUT    ?= out
 
-.PHONY: demo test install install-test system-deps lint bench clean
+.PHONY: demo test test-properties install install-test system-deps lint bench clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -53,6 +53,11 @@ test: install-test
 	$(BIN)/ruff check srrr_pin tests bench notebooks
 	OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 $(BIN)/python -m pytest -n 2 --dist worksteal
 
+# the property tests of every reader (tests/io/test_reader_properties.py) with 20 times their examples
+test-properties: install-test
+	SRRR_PIN_PROPERTY_EXAMPLES=20x OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 \
+		$(BIN)/python -m pytest -rP tests/io/test_reader_properties.py
+
 lint: install-test
 	$(BIN)/ruff check srrr_pin tests bench notebooks
 
@@ -60,6 +65,7 @@ bench: install-test
 	$(BIN)/python bench/run.py
 	$(BIN)/python bench/calibration.py
 	$(BIN)/python bench/plan.py
+	$(BIN)/python bench/optimize.py
 
 clean:
 	rm -rf $(VENV) $(OUT) .pytest_cache .ruff_cache *.egg-info

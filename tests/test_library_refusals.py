@@ -127,7 +127,7 @@ CASES = [
     ("animate: neither --out nor --serve", lambda f: ["animate", "--elements", "1"],
      lambda f: _animate(model()), r"animate: give --out FILE.html \(a static page\) or --serve"),
     ("animate: --out in no folder", lambda f: ["animate", "--elements", "1", "--out", f"{f.missing}.html"],
-     lambda f: _animate(model(), out=f"{f.missing}.html"), r"--out .*: directory .*missing does not exist"),
+     lambda f: _animate(model(), out=f"{f.missing}.html"), r"--out .*: folder .*missing does not exist"),
     ("animate: --scale", lambda f: ["animate", "--elements", "1", "--out", f"{f.tmp}/a.html", "--scale", "0"],
      lambda f: _animate(model(), out=f.tmp / "a.html", scale=0.0),
      r"--scale: scale must be a positive finite number, got 0.0"),
@@ -138,7 +138,7 @@ CASES = [
      lambda f: _animate(model(), out=f.tmp / "a.html", modes=[3, 3]), r"--mode: mode 3 is listed twice"),
     # mac
     ("mac: --out in no folder", lambda f: ["mac", "--elements", "1", "--out", f"{f.missing}.png"],
-     lambda f: fe_mac_at_poses(model(), out=f"{f.missing}.png"), r"--out .*: directory .*missing does not exist"),
+     lambda f: fe_mac_at_poses(model(), out=f"{f.missing}.png"), r"--out .*: folder .*missing does not exist"),
     ("mac: --mass paper", lambda f: ["mac", "--elements", "1", "--mass", "paper"],
      lambda f: fe_mac_at_poses(model(mass="paper")), r"--mass: the OpenSees reference uses the consistent mass"),
     ("mac: --modes", lambda f: ["mac", "--elements", "1", "--modes", "67"],

@@ -370,15 +370,16 @@ def fe_mac_at_poses(model, poses=POSES, n_modes: int = 6, out=None) -> list:
         ``out`` in a folder that does not exist; a model without the consistent mass (the reference's);
         ``n_modes`` out of range.
     """
-    from pathlib import Path
 
     from ..core.kinematics import named_pose
     from ..core.model import set_pose
     from ..errors import SrrrPinError
     from ..references.fe_mac import fe_mac, fig7
 
-    if out is not None and not Path(out).parent.is_dir():
-        raise SrrrPinError(f"--out {out}: directory {Path(out).parent} does not exist")
+    if out is not None:
+        from ..io.outputs import check_output_file
+
+        check_output_file(out)  # the command line's check: a missing, unwritable or pseudo folder
     if model.mass != "consistent":
         raise SrrrPinError("--mass: the OpenSees reference uses the consistent mass; leave --mass out")
     if not 1 <= n_modes <= model.n_dof:

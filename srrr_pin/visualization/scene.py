@@ -49,7 +49,7 @@ import numpy as np
 
 from ..core.parameters import JOINT_NAMES, LIMBS, ROD_NAMES
 from ..errors import SrrrPinError
-from ..io.outputs import atomic_file
+from ..io.outputs import atomic_file, check_output_file
 from .motion import (
     ARM_COLOR,
     ARM_RADIUS,
@@ -368,7 +368,7 @@ def write_animation(path, model, data, modes, scale: float = 1.0, undeformed: bo
     """Write :func:`animation_html` to ``path``; returns the path."""
     path = Path(path)
     if not path.parent.is_dir():
-        raise SrrrPinError(f"{path}: directory {path.parent} does not exist")
+        raise SrrrPinError(f"{path}: folder {path.parent} does not exist")
     page = animation_html(model, data, modes, scale, undeformed)
     with atomic_file(path) as tmp:
         tmp.write_text(page, encoding="utf-8")
@@ -449,8 +449,8 @@ def animate(model, pose="paper1", modes=(1,), scale: float = 1.0, out=None, live
 
     if out is None and not live:
         raise SrrrPinError("animate: give --out FILE.html (a static page) or --serve (a live meshcat server)")
-    if out is not None and not Path(out).parent.is_dir():
-        raise SrrrPinError(f"--out {out}: directory {Path(out).parent} does not exist")
+    if out is not None:
+        check_output_file(out)  # the command line's check: a missing, unwritable or pseudo folder
     try:
         scale = check_scale(scale)
     except SrrrPinError as exc:

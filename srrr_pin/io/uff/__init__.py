@@ -36,6 +36,8 @@ from .dataset58 import (
     AXES,
     FREQUENCY_AXIS_TOLERANCE,
     FRF_FORMS,
+    FRF_MAGNITUDE_FLOOR,
+    FRF_MAGNITUDE_LIMIT,
     FUNCTION_TYPES,
     FrfData,
     FrfSet,
@@ -59,9 +61,9 @@ from .files import (
 )
 
 __all__ = [
-    "AXES", "COMPLEXITY_LIMIT", "DATASET_NAMES", "FREQUENCY_AXIS_TOLERANCE", "FRF_FORMS", "FUNCTION_TYPES",
-    "SPEC_TYPES", "TO_ACCELERANCE", "FrfData", "FrfSet", "frf_datasets", "frf_record", "frf_set", "is_frf_folder",
-    "is_modal_uff_folder", "mode_record", "modes_datasets", "pose_files", "read_frf_file", "read_frf_folder",
-    "read_modes_uff_folder", "read_sensor_nodes", "read_uff_geometry", "read_uff_modes", "read_uff_records",
-    "uff_geometry", "write_frf_uff", "write_modes_uff",
+    "AXES", "COMPLEXITY_LIMIT", "DATASET_NAMES", "FREQUENCY_AXIS_TOLERANCE", "FRF_FORMS", "FRF_MAGNITUDE_FLOOR",
+    "FRF_MAGNITUDE_LIMIT", "FUNCTION_TYPES", "SPEC_TYPES", "TO_ACCELERANCE", "FrfData", "FrfSet", "frf_datasets",
+    "frf_record", "frf_set", "is_frf_folder", "is_modal_uff_folder", "mode_record", "modes_datasets", "pose_files",
+    "read_frf_file", "read_frf_folder", "read_modes_uff_folder", "read_sensor_nodes", "read_uff_geometry",
+    "read_uff_modes", "read_uff_records", "uff_geometry", "write_frf_uff", "write_modes_uff",
 ]

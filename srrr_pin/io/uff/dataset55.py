@@ -34,6 +34,7 @@ from .files import (
     pose_files,
     read_sensor_nodes,
     read_uff_records,
+    refuse_unknown,
     uff_geometry,
     write_sets,
 )
@@ -53,9 +54,13 @@ def _real_shape(values: np.ndarray, where: str, path) -> tuple:
         Norm of the imaginary part after the rotation, over the norm.
     """
     v = values.ravel()
-    norm = np.linalg.norm(v)
-    if norm == 0.0:
+    # scaled by a power of two (exactly) to about 1: the squares below neither overflow nor underflow
+    largest = max(float(np.max(np.abs(v.real))), float(np.max(np.abs(v.imag))))
+    if largest == 0.0:
         return values.real.astype(float), 0.0
+    scale = float(np.ldexp(1.0, int(np.frexp(largest)[1])))
+    v = v / scale
+    norm = np.linalg.norm(v)
     theta = 0.5 * np.angle(np.sum(v * v))  # the phase that maximises the real part's norm
     w = v * np.exp(-1j * theta)
     complexity = float(np.linalg.norm(w.imag) / norm)
@@ -63,7 +68,7 @@ def _real_shape(values: np.ndarray, where: str, path) -> tuple:
         raise DataFormatError(f"{where}: the mode shape is complex (imaginary part {100 * complexity:.1f} % of its "
                               f"norm once rotated to be most real, more than {100 * COMPLEXITY_LIMIT:g} %); the tool "
                               "takes normal (real) modes: export normal modes, or real-normalised ones", path)
-    return w.real.reshape(values.shape), complexity
+    return (w.real * scale).reshape(values.shape), complexity
 
 
 def mode_record(r: dict, index: int, path) -> dict:
@@ -149,13 +154,21 @@ def read_uff_modes(path) -> tuple:
     ------
     DataFormatError
         Not a UFF file; no dataset 55; the errors of :func:`mode_record`; records of different node
-        sets (naming both); a node not in the file's geometry, or one whose displacements are in a
-        local coordinate system.
+        sets (naming both); a record that repeats another (the same frequency, damping and shape); a
+        node not in the file's geometry, or one whose displacements are in a local coordinate system; a
+        dataset of a type pyuff does not read (:func:`~srrr_pin.io.uff.files.refuse_unknown`).
     """
     records = read_uff_records(path)  # units (164) do not matter here: shapes have any scale, frequencies are Hz
+    refuse_unknown(records, path, "modes")
     modes = [mode_record(r, k, path) for k, r in enumerate(records) if int(r["type"]) == 55]
     if not modes:
         raise DataFormatError(f"no modes (dataset 55) in the file; it holds {describe_types(records)}", path)
+    for j, m in enumerate(modes):
+        for earlier in modes[:j]:
+            if m["freq_hz"] == earlier["freq_hz"] and m["damping"] == earlier["damping"] and \
+                    np.array_equal(m["nodes"], earlier["nodes"]) and np.array_equal(m["shape"], earlier["shape"]):
+                raise DataFormatError(f"{m['name']} repeats {earlier['name']} (the same frequency, damping and "
+                                      "shape): one mode given twice", path)
     first = modes[0]
     nodes = first["nodes"]
     shapes = []

@@ -24,6 +24,10 @@ What is read, and decided where the format leaves it open:
   directions would not be world axes.
 * **Reference**: one sensor node and direction (the hammer), the same in every record of a file.
 * **Frequency axis**: finite, increasing, the same for every record of a file (to 1e-9 relative).
+* **Samples**: every sample finite; a record that is zero at every frequency (a dead or unconnected
+  channel, an export without data), one with a sample beyond :data:`FRF_MAGNITUDE_LIMIT` as
+  accelerance and one whose largest sample is below :data:`FRF_MAGNITUDE_FLOOR` (unit or export
+  errors) are errors: nothing can be identified from them.
 * Datasets 151 (header), 164 (units), 15 / 2411 (nodes), 18 / 2420 (coordinate systems),
   82 (trace lines) and 1858 (dataset 58 qualifiers) may sit beside the FRFs; any other is an error.
 
@@ -55,6 +59,16 @@ from .files import (
 
 #: Relative tolerance on the frequency axes of the records of one file.
 FREQUENCY_AXIS_TOLERANCE = 1e-9
+
+#: Largest magnitude of an FRF sample as accelerance, (m/s^2)/N.  A 1 g body has accelerance 1e3 and a
+#: lightly damped resonance (Q = 1e3) lifts that to 1e6; 1e12 is beyond any lab structure (a unit or
+#: export error), and squares of larger values overflow the least squares of identification into inf.
+FRF_MAGNITUDE_LIMIT = 1e12
+
+#: Least largest magnitude of a record as accelerance, (m/s^2)/N.  An accelerometer's noise floor (about
+#: 1e-5 m/s^2) over a hammer's largest force (about 1e4 N) is 1e-9; a record that never reaches 1e-12 is
+#: no measurement (a unit or export error; far smaller values, 1e-200, make identification singular).
+FRF_MAGNITUDE_FLOOR = 1e-12
 
 #: Datasets that may sit beside the FRFs of a pose: they describe, they hold no response.
 _BESIDE_FRFS = {15, 18, 82, 151, 164, 1858, 2411, 2420}
@@ -167,6 +181,11 @@ def _record_name(index: int, r: dict) -> str:
     return f"record {index + 1} (response node {node}, direction {d})"
 
 
+def _reference_name(r: dict) -> str:
+    """The reference (hammer) point of a record, as the messages about its samples name it."""
+    return f"reference node {r.get('ref_node')}, direction {r.get('ref_dir')}"
+
+
 def frf_record(r: dict, index: int, path) -> dict:
     """Check one dataset 58 record and turn it into accelerance in world axes.
 
@@ -191,7 +210,10 @@ def frf_record(r: dict, index: int, path) -> dict:
     DataFormatError
         Another function type; an abscissa that is not frequency in Hz; an ordinate that is not
         acceleration, velocity or displacement over force, or in other units; real-valued data;
-        rotational or scalar directions; a non-finite or non-increasing frequency axis; NaN samples.
+        rotational or scalar directions; a non-finite or non-increasing frequency axis; NaN or infinite
+        samples; an FRF that is zero at every frequency; a sample beyond :data:`FRF_MAGNITUDE_LIMIT` as
+        accelerance, or none above :data:`FRF_MAGNITUDE_FLOOR`.  The messages about samples name the
+        reference (hammer) node and direction too.
     """
     where = _record_name(index, r)
     ft = int(r.get("func_type", -1))
@@ -232,9 +254,29 @@ def frf_record(r: dict, index: int, path) -> dict:
         first = int(np.flatnonzero(bad)[0])
         kind = "NaN" if np.isnan(data[first]) else "non-finite"
         raise DataFormatError(f"{where}: {int(bad.sum())} of {data.size} samples are NaN or infinite (first: "
-                              f"{kind} at {x[first]:g} Hz); the tool does not fill in samples", path)
+                              f"{kind} at {x[first]:g} Hz), {_reference_name(r)}; the tool does not fill in "
+                              "samples", path)
     iw = 2j * np.pi * x
-    frf = np.asarray(data, dtype=complex) * iw ** TO_ACCELERANCE[num] * (sign * ref_sign)
+    with np.errstate(over="ignore", invalid="ignore"):  # an overflow to inf is caught below, as too large
+        frf = np.asarray(data, dtype=complex) * iw ** TO_ACCELERANCE[num] * (sign * ref_sign)
+    if not np.any(frf):
+        raise DataFormatError(f"{where}: all {data.size} samples are zero, {_reference_name(r)}: no response "
+                              "was recorded (a dead or unconnected channel, an export without data); nothing can be "
+                              "identified from it: remove the record or measure again", path)
+    size = np.where(np.isnan(frf), np.inf, np.abs(frf))  # NaN: inf times 0 in an overflow of mobility, receptance
+    big = size > FRF_MAGNITUDE_LIMIT
+    if big.any():
+        top = int(np.argmax(size))
+        raise DataFormatError(f"{where}: {int(big.sum())} of {data.size} samples are beyond |H| = "
+                              f"{FRF_MAGNITUDE_LIMIT:g} (m/s^2)/N as accelerance (largest {size[top]:.3g} at "
+                              f"{x[top]:g} Hz), {_reference_name(r)}: no structure responds so strongly; a unit "
+                              "or export error (SI: m/s^2, m/s or m per N)", path)
+    if size.max() < FRF_MAGNITUDE_FLOOR:
+        top = int(np.argmax(size))
+        raise DataFormatError(f"{where}: the largest of the {data.size} samples is |H| = {size[top]:.3g} (m/s^2)/N "
+                              f"as accelerance (at {x[top]:g} Hz), below {FRF_MAGNITUDE_FLOOR:g}, "
+                              f"{_reference_name(r)}: no structure responds so weakly (an accelerometer's noise is "
+                              "more); a unit or export error (SI: m/s^2, m/s or m per N)", path)
     return {"node": int(r["rsp_node"]), "dof": dof, "ref_node": int(r["ref_node"]), "ref_dof": ref_dof,
             "freq_hz": x, "frf": frf, "name": where}
 

@@ -51,7 +51,8 @@ def read_uff_records(path) -> list:
     ------
     DataFormatError
         A missing file or folder, a file with no UFF dataset in it, a dataset pyuff cannot read
-        (naming its record and type).
+        (naming its record and type); text between datasets or after the last one; a dataset that pyuff
+        reads with values lost or added (:func:`_check_record`).
     """
     import pyuff
 
@@ -67,7 +68,8 @@ def read_uff_records(path) -> list:
         raise DataFormatError(f"not a UFF file: pyuff cannot read it ({exc})", path) from None
     if not types:
         raise DataFormatError("not a UFF file: it holds no dataset (no block between '    -1' lines)", path)
-    _check_complete(uff, path)
+    raw = path.read_bytes()
+    _check_complete(uff, path, raw)
     records = []
     for k, t in enumerate(types):
         if t <= 0:
@@ -80,11 +82,57 @@ def read_uff_records(path) -> list:
                                   f"read it ({exc})", path) from None
         if not isinstance(record, dict) or int(record.get("type", -1)) != t:
             raise DataFormatError(f"record {k + 1}: not a UFF dataset (type field {t!r})", path)
+        _check_record(record, k, t, path)
+        if t == 58 and record.get("binary"):
+            _check_binary_size(record, raw[int(uff._block_ind[k][0]):int(uff._block_ind[k][1]) + 1], k, path)
         records.append(record)
     return records
 
 
-def _check_complete(uff, path) -> None:
+#: Fields of one value per node, per dataset type (pyuff's names): a dataset's must have one length.
+_PER_NODE = {15: ("node_nums", "def_cs", "disp_cs", "color", "x", "y", "z"),
+             2411: ("node_nums", "def_cs", "disp_cs", "color", "x", "y", "z"),
+             55: ("node_nums", "r1", "r2", "r3", "r4", "r5", "r6")}
+
+
+def _check_record(record: dict, k: int, t: int, path) -> None:
+    """An error where pyuff read a dataset other than its header or layout says: it takes the values it finds,
+    dropping a partial one and adding a stray one in silence (a line lost, split or merged; a binary record
+    whose bytes changed, as a copy in text mode changes them).
+
+    A dataset 58 must hold the number of samples its header gives (``num_pts``); the fields of one value per
+    node of a dataset 15, 2411 or 55 must be of one length.
+    """
+    where = f"record {k + 1} (dataset {t})"
+    if t == 58 and record.get("data") is not None:
+        n, got = int(record.get("num_pts", -1)), len(record["data"])
+        if got != n or len(record.get("x", ())) != n:
+            raise DataFormatError(f"{where}: the header gives {n} samples, the record holds {got}: values lost or "
+                                  "added (a truncated or altered record; a binary file copied as text?)", path)
+    sizes = {f: len(record[f]) for f in _PER_NODE.get(t, ()) if record.get(f) is not None}
+    if len(set(sizes.values())) > 1:
+        counts = ", ".join(f"{n} {f}" for f, n in sizes.items())
+        raise DataFormatError(f"{where}: the values per node do not add up ({counts}): a value or a line lost, "
+                              "added or split", path)
+
+
+def _check_binary_size(record: dict, block: bytes, k: int, path) -> None:
+    """An error if the binary data of a dataset 58b (what follows its 13 header lines) is not of the size its
+    header gives: pyuff reads the bytes there in groups of 4 or 8, dropping a partial group in silence, so that
+    a byte lost or added shifts every sample after it.  A line end after the data (some tools write one) is
+    allowed."""
+    size = 4 if int(record.get("ord_data_type", 0)) in (2, 5) else 8
+    per_point = (2 if int(record.get("ord_data_type", 0)) in (5, 6) else 1) + \
+        (1 if int(record.get("abscissa_spacing", 1)) == 0 else 0)
+    expected = int(record["num_pts"]) * per_point * size
+    data = b"".join(block.splitlines(True)[13:])
+    if len(data) < expected or data[expected:].strip():
+        raise DataFormatError(f"record {k + 1} (dataset 58b): {len(data)} bytes of binary data where the header "
+                              f"gives {int(record['num_pts'])} samples of {per_point * size} bytes ({expected}): "
+                              "bytes lost or added (a damaged file; a binary file copied as text?)", path)
+
+
+def _check_complete(uff, path, raw: bytes) -> None:
     """An error if the file goes on after its last complete dataset (pyuff would drop that part in silence).
 
     pyuff pairs the ``    -1`` delimiter lines into datasets; an odd one out (a truncated file, a dataset
@@ -94,12 +142,19 @@ def _check_complete(uff, path) -> None:
     if blocks is None or len(blocks) == 0:
         return
     end = int(blocks[-1][1]) + 1 + len(b"    -1")
-    with open(path, "rb") as fh:
-        fh.seek(end)
-        tail = fh.read()
+    tail = raw[end:]
     if tail.strip():
         raise DataFormatError(f"the file goes on after its last complete dataset (record {len(blocks)}): "
                               f"{len(tail)} bytes without a closing '    -1' line (a truncated file?)", path)
+    # before the first dataset (a UTF-8 byte-order mark aside) and between two, pyuff skips what it finds
+    head = raw[:int(blocks[0][0])]
+    if head.removeprefix(b"\xef\xbb\xbf").strip():
+        raise DataFormatError(f"{len(head)} bytes before the first dataset's '    -1' line that are no dataset", path)
+    for k in range(1, len(blocks)):
+        gap = raw[int(blocks[k - 1][1]) + 1 + len(b"    -1"):int(blocks[k][0])]
+        if gap.strip():
+            raise DataFormatError(f"between record {k} and record {k + 1}: {len(gap)} bytes outside any dataset "
+                                  "(a '    -1' line lost or damaged?)", path)
 
 
 def describe_types(records) -> str:
@@ -110,6 +165,19 @@ def describe_types(records) -> str:
         if t not in seen:
             seen.append(t)
     return ", ".join(f"{t} ({DATASET_NAMES.get(t, 'unknown')})" for t in seen)
+
+
+def refuse_unknown(records, path, what: str) -> None:
+    """An error naming the first of ``records`` whose dataset type is none that pyuff reads (:data:`DATASET_NAMES`).
+
+    A reader that takes some datasets of a file and lets the others be (``what``: "modes", "geometry") would
+    otherwise lose in silence a dataset whose number was damaged (``55`` become ``5``, ``15`` become ``135``).
+    """
+    for k, r in enumerate(records):
+        t = int(r["type"])
+        if t not in DATASET_NAMES:
+            raise DataFormatError(f"record {k + 1} is dataset {t}, which is no UFF dataset the tool reads (a damaged "
+                                  f"dataset number?); reading the file's {what}, it would be left out unread", path)
 
 
 def uff_geometry(records, path="") -> dict:
@@ -124,15 +192,23 @@ def uff_geometry(records, path="") -> dict:
     Raises
     ------
     DataFormatError
-        A node given twice with different positions.
+        A node given twice with different positions; a node number or coordinate system number that is not a
+        whole number (a node number: positive); a position that is not finite.
     """
     nodes: dict = {}
     for k, r in enumerate(records):
         if int(r["type"]) not in GEOMETRY_DATASETS:
             continue
+        where = f"record {k + 1} (dataset {int(r['type'])})"
         node_nums, xyz, disp_cs = GEOMETRY_DATASETS[int(r["type"])](r)
         for n, p, cs in zip(node_nums, xyz, disp_cs):
+            if not (np.isfinite(n) and np.isfinite(cs) and float(n) == int(n) >= 1 and float(cs) == int(cs) >= 0):
+                raise DataFormatError(f"{where}: node number {float(n):g} (displacement coordinate system "
+                                      f"{float(cs):g}): a node number is a positive whole number, a coordinate "
+                                      "system number a whole one", path)
             n = int(n)
+            if not np.all(np.isfinite(p)):
+                raise DataFormatError(f"{where}: node {n}: position {tuple(float(c) for c in p)} is not finite", path)
             if n in nodes and not np.allclose(nodes[n][0], p):
                 raise DataFormatError(f"record {k + 1} (dataset {int(r['type'])}): node {n} given again at "
                                       f"another position", path)
@@ -154,9 +230,11 @@ def read_uff_geometry(path):
     Raises
     ------
     DataFormatError
-        Not a UFF file, or one without a geometry dataset.
+        Not a UFF file, or one without a geometry dataset; a dataset of a type pyuff does not read
+        (:func:`refuse_unknown`); the errors of :func:`uff_geometry`.
     """
     records = read_uff_records(path)
+    refuse_unknown(records, path, "geometry")
     nodes = uff_geometry(records, path)
     if not nodes:
         raise DataFormatError(f"no geometry (dataset 15 or 2411) in the file; it holds {describe_types(records)}",

@@ -3,7 +3,8 @@
 * ``design.json``: the optimum's variables (``variables``, SI) and the model file's ``parameters`` with them;
 * ``model.json``: the base model file with the optimum's values (``srrr-pin modes --model DIR/model.json``);
 * ``summary.json``: ``worst_fK_hz`` (K the objective's mode; ``worst_tool_compliance_z_m_per_n`` and
-  ``worst_f1_hz`` for ``min_max_tool_compliance``) and ``worst_pose``, ``mass_kg``, ``wall_m``,
+  ``worst_f1_hz`` for ``min_max_tool_compliance``; ``worst_tool_compliance_z_m_per_n`` beside ``worst_fK_hz`` with
+  the constraint ``tool_compliance_max_m_per_n``) and ``worst_pose``, ``mass_kg``, ``wall_m``,
   ``active_constraints``, ``iterations``, ``evaluations`` (of the winning start; ``evaluations_total`` over all),
   ``seconds``, ``stated`` (the base design's worst f_k, pose and mass), ``starts`` (every start's result);
 * with ``--front K``: ``front.csv`` (``budget_kg, mass_kg, worst_f_hz``, the variables) and ``front.png``.
@@ -35,21 +36,27 @@ def summary(result: OptimizeResult) -> dict:
     key = "worst_tool_compliance_z_m_per_n" if p.compliance else f"worst_f{p.mode}_hz"
     per_pose = "tool_compliance_z_m_per_n_per_pose" if p.compliance else "f_hz_per_pose"
     out = dict(objective=p.objective, variables=list(p.variables), bounds=[list(b) for b in zip(p.lower, p.upper)],
-               constraints=dict(mass_max_kg=p.mass_max_kg, wall_min_m=p.wall_min_m, f_min_hz=p.f_min_hz),
+               constraints=dict(mass_max_kg=p.mass_max_kg, wall_min_m=p.wall_min_m, f_min_hz=p.f_min_hz,
+                                tool_compliance_max_m_per_n=p.tool_compliance_max_m_per_n),
                poses=[pose.name for pose in p.poses], feasible=best is not None)
     if best is not None:
         out.update({key: best["worst"], "worst_pose": best["worst_pose"],
-                    per_pose: best.get("c_m_per_n", best["f_k_hz"]), "mass_kg": best["mass_kg"],
+                    per_pose: _per_pose(p, best), "mass_kg": best["mass_kg"],
                     "wall_m": best["wall_m"],
                     "design": dict(zip(p.variables, best["x"])), "active_constraints": best["active_constraints"],
                     "start": best["start"], "iterations": best["iterations"], "evaluations": best["evaluations"],
                     "improvement": _improvement(p, best["worst"], result.stated["worst"])})
         if p.compliance:
             out["worst_f1_hz"] = best["worst_f_hz"]
+        elif p.tool_compliance_max_m_per_n is not None:  # the constraint's worst case beside the frequency
+            out["worst_tool_compliance_z_m_per_n"] = best["worst_c_m_per_n"]
+            out["tool_compliance_z_m_per_n_per_pose"] = best["c_m_per_n"]
     s = result.stated
-    out["stated"] = {key: s["worst"], "worst_pose": s["worst_pose"], per_pose: s.get("c_m_per_n", s["f_k_hz"]),
+    out["stated"] = {key: s["worst"], "worst_pose": s["worst_pose"], per_pose: _per_pose(p, s),
                      "mass_kg": s["mass_kg"], "wall_m": s["wall_m"], "design": dict(zip(p.variables, s["x"])),
                      "inside_box": s["inside_box"], "feasible": s["feasible"]}
+    if not p.compliance and p.tool_compliance_max_m_per_n is not None:
+        out["stated"]["worst_tool_compliance_z_m_per_n"] = s["worst_c_m_per_n"]
     out.update(evaluations_total=sum(r.get("evaluations", 0) for r in result.starts), seconds=result.seconds,
                scheduler=result.scheduler, seed=result.seed, starts=result.starts)
     if result.front:
@@ -58,6 +65,12 @@ def summary(result: OptimizeResult) -> dict:
             mass_kg=f["best"]["mass_kg"], **{_front_column(p): f["best"]["worst"]}, x=f["best"]["x"])))
             for f in result.front]
     return out
+
+
+def _per_pose(problem, point: dict) -> list:
+    """The objective's value at each pose: the compliance for :data:`~srrr_pin.optimize.problem.COMPLIANCE`, else
+    f_k (a frequency objective's point may hold the constraint's compliance too)."""
+    return point["c_m_per_n"] if problem.compliance else point["f_k_hz"]
 
 
 def _improvement(problem, optimum: float, stated: float) -> float:

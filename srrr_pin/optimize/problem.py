@@ -14,8 +14,12 @@ SPEC.json (docs/optimisation.md)::
   (``{"grid": {"pose": "paper1", "xy_range": "-0.1:0.1:0.05", "z": 0.35}}``, :func:`grid_poses_of`).
 * ``variables``: name -> ``[lo, hi]``, names as a model file names its numbers
   (:mod:`srrr_pin.optimize.variables`), each differentiable (:func:`~srrr_pin.optimize.derivatives.check_variable`).
+* ``base.arm.robot``: a name of :data:`~srrr_pin.arm.loader.ARMS`, or a URDF path; a relative path is found
+  beside SPEC.json (:func:`rebase_arm`), as ``srrr-pin sweep`` finds it.
 * ``constraints``: ``mass_max_kg`` (the total mass, :func:`total_mass`), ``wall_min_m`` (the tube's wall
-  ``(outer - inner) / 2``), optional ``f_min_hz`` (f1 at every pose at least this).
+  ``(outer - inner) / 2``), optional ``f_min_hz`` (f1 at every pose at least this), optional
+  ``tool_compliance_max_m_per_n`` (a model with an arm: the tool compliance along z at every pose at most this;
+  its variables must leave the tool map alone, as for :data:`COMPLIANCE`).
 * ``objective``: ``max_min_f1`` or ``max_min_fK`` (K an integer >= 1): the K-th frequency's worst case over the
   poses, maximised; or ``min_max_tool_compliance`` (a model with an arm): the tool frame's static compliance along
   its z (m/N, what ``srrr-pin map --quantity tool_compliance_z`` maps), its worst case over the poses minimised.
@@ -34,7 +38,9 @@ from pathlib import Path
 from ..errors import SrrrPinError
 
 SPEC_KEYS = ("base", "poses", "variables", "constraints", "objective")
-CONSTRAINT_KEYS = ("mass_max_kg", "wall_min_m", "f_min_hz")
+CONSTRAINT_KEYS = ("mass_max_kg", "wall_min_m", "f_min_hz", "tool_compliance_max_m_per_n")
+#: The constraint on the tool compliance along z at every pose (m/N).
+COMPLIANCE_MAX = "tool_compliance_max_m_per_n"
 _OBJECTIVE = re.compile(r"max_min_f(?P<k>[1-9]\d*)")
 #: The hybrid's objective: the worst tool compliance along the tool's z over the poses, minimised.
 COMPLIANCE = "min_max_tool_compliance"
@@ -66,6 +72,8 @@ class Problem:
         Names the spec in messages.
     compliance : bool
         The objective is :data:`COMPLIANCE` (``mode`` is then 1, for ``f_min_hz``).
+    tool_compliance_max_m_per_n : float or None
+        The constraint :data:`COMPLIANCE_MAX` (m/N), None without it.
     """
 
     base: dict
@@ -80,6 +88,12 @@ class Problem:
     arm_mass_kg: float = 0.0
     source: str = "spec"
     compliance: bool = False
+    tool_compliance_max_m_per_n: float | None = None
+
+    @property
+    def needs_compliance(self) -> bool:
+        """The tool compliance is computed at every pose: the objective or the constraint asks for it."""
+        return self.compliance or self.tool_compliance_max_m_per_n is not None
 
     @property
     def objective(self) -> str:
@@ -181,6 +195,29 @@ def _number(value, where: str, positive: bool = False) -> float:
     return float(value)
 
 
+def rebase_arm(base: dict, folder, where: str) -> None:
+    """``base.arm.robot`` made absolute in place where it is a relative URDF path (found in ``folder``, SPEC.json's),
+    as :func:`srrr_pin.studies.sweep.load_spec` does: a name of :data:`~srrr_pin.arm.loader.ARMS` stays, a path
+    ending in ``.urdf`` or naming an existing file beside the spec becomes absolute.
+
+    Raises
+    ------
+    SpecError
+        ``base.arm.robot`` neither a known arm nor a path (naming the key and the known arms).
+    """
+    from ..arm.loader import ARMS
+
+    arm = base.get("arm")
+    robot = arm.get("robot") if isinstance(arm, dict) else None
+    if not isinstance(robot, str) or not robot or robot in ARMS or Path(robot).is_absolute():
+        return
+    beside = Path(folder) / robot
+    if Path(robot).suffix.lower() != ".urdf" and not beside.exists():  # a name, and not a known one
+        raise SpecError(f"{where}: base.arm.robot: unknown arm {robot!r}; named arms: {', '.join(ARMS)}, or give "
+                        "the path of a URDF file (relative to SPEC.json's folder)")
+    arm["robot"] = str(beside.resolve())
+
+
 def load_problem(path) -> Problem:
     """Read and check SPEC.json (the pose file relative to its folder): every error before any solve."""
     from ..io.tables import read_json
@@ -191,14 +228,15 @@ def load_problem(path) -> Problem:
 
 
 def problem_from_dict(spec, folder=".", source: str = "spec") -> Problem:
-    """A :class:`Problem` from the SPEC object; ``folder`` is where a relative pose file lies.
+    """A :class:`Problem` from the SPEC object; ``folder`` is where a relative pose file or URDF lies.
 
     Raises
     ------
     SpecError
         Naming the key: an unknown or missing key, an unknown or non-differentiable variable, a box with
         lo >= hi or outside what the model takes, a constraint that is no positive number, an unknown
-        objective, a missing or bad pose file, an unknown named pose, a mode beyond the model's.
+        objective, a missing or bad pose file, an unknown named pose, a mode beyond the model's, an unknown arm;
+        the tool compliance (objective or constraint) without an arm or with a variable that moves the tool.
     """
     from ..core.kinematics import named_pose
     from ..io.model_file import model_from_dict
@@ -227,6 +265,7 @@ def problem_from_dict(spec, folder=".", source: str = "spec") -> Problem:
     if not isinstance(base, dict):
         raise SpecError(f"{source}: base: must be a model file's object")
     base = copy.deepcopy(base)
+    rebase_arm(base, folder, source)
     try:
         model = model_from_dict(base, f"{source}: base")
     except SrrrPinError as exc:
@@ -252,6 +291,12 @@ def problem_from_dict(spec, folder=".", source: str = "spec") -> Problem:
     f_min = constraints.get("f_min_hz")
     if f_min is not None:
         f_min = _number(f_min, f"{source}: constraints.f_min_hz", positive=True)
+    c_max = constraints.get(COMPLIANCE_MAX)
+    if c_max is not None:
+        c_max = _number(c_max, f"{source}: constraints.{COMPLIANCE_MAX}", positive=True)
+        if model.arm is None:
+            raise SpecError(f"{source}: constraints.{COMPLIANCE_MAX}: the tool compliance needs a model with an arm "
+                            "(give base.arm)")
     # variables
     variables = spec["variables"]
     if not isinstance(variables, dict) or not variables:
@@ -312,17 +357,19 @@ def problem_from_dict(spec, folder=".", source: str = "spec") -> Problem:
         raise SpecError(f"{source}: poses: give a pose file (relative to SPEC.json's folder), a list of named "
                         f"poses or a workspace grid ({{\"grid\": {{\"pose\": \"paper1\", \"xy_range\": ...}}}}), "
                         f"got {poses!r}")
-    if compliance:
+    if compliance or c_max is not None:
+        asker = COMPLIANCE if compliance else f"constraints.{COMPLIANCE_MAX}"
         for name in names:
-            _check_tool_map_fixed(base, model, name, pose_list[0], f"{source}: variables.{name}")
+            _check_tool_map_fixed(base, model, name, pose_list[0], f"{source}: variables.{name}", asker)
     return Problem(base, tuple(pose_list), tuple(names), tuple(lower), tuple(upper), mass_max, wall_min, f_min,
-                   mode, arm_mass(model), source, compliance)
+                   mode, arm_mass(model), source, compliance, c_max)
 
 
-def _check_tool_map_fixed(base: dict, model, name: str, pose, where: str) -> None:
-    """Refuse, for :data:`COMPLIANCE`, a variable that moves the tool map G (the arm's mount, a length): the
-    compliance's gradient -u^T (dK/dx) u holds G fixed.  Checked at ``pose``: G of the base and of the base with
-    the variable 1e-3 (relative) away must agree to 1e-12."""
+def _check_tool_map_fixed(base: dict, model, name: str, pose, where: str, asker: str = COMPLIANCE) -> None:
+    """Refuse, for :data:`COMPLIANCE` or :data:`COMPLIANCE_MAX` (``asker`` names it in the message), a variable
+    that moves the tool map G (the arm's mount, a length): the compliance's gradient -u^T (dK/dx) u holds G fixed.
+    Checked at ``pose``: G of the base and of the base with the variable 1e-3 (relative) away must agree to
+    1e-12."""
     import warnings
 
     import numpy as np
@@ -342,5 +389,5 @@ def _check_tool_map_fixed(base: dict, model, name: str, pose, where: str) -> Non
             set_pose(m, data, pose)
             maps.append(tool_map(m, data).toarray())
     if not np.allclose(maps[0], maps[1], rtol=0.0, atol=1e-12 * max(1.0, np.abs(maps[0]).max())):
-        raise SpecError(f"{where}: moves the tool map (the tool's place on the robot); {COMPLIANCE} takes only "
+        raise SpecError(f"{where}: moves the tool map (the tool's place on the robot); {asker} takes only "
                         "variables that change the stiffness (a diameter, E, an effect's stiffness, ...)")

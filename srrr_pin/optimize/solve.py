@@ -7,6 +7,7 @@ worst-case f_k), SLSQP (scipy) solves
                             (mass_max - mass(x)) / mass_max >= 0
                             (wall(x) - wall_min) / wall_min >= 0   (where a diameter is a variable)
                             (f_1(x, pose_i) - f_min) / f_ref >= 0   (with f_min_hz)
+                            (c_max - c(x, pose_i)) / c_max >= 0     (with tool_compliance_max_m_per_n)
                             0 <= u <= 1
 
 with the exact gradients of every pose's f_k (:func:`~srrr_pin.optimize.derivatives.compute_frequency_derivatives`;
@@ -17,6 +18,8 @@ a repeated pair at f_k is differentiated as its cluster).  The mass is cheap (no
 ``min_max_tool_compliance`` turns the epigraph over: minimise s subject to s - c(x, pose_i) / c_ref >= 0, c the tool
 frame's compliance along its z (c = s^T K^-1 s, s the tool map's z row) with its exact gradient -u^T (dK/dx) u,
 u = K^-1 s (:meth:`Evaluator._compliance`); the f_min constraint is then scaled by f_min (:func:`frequency_scale`).
+The constraint ``tool_compliance_max_m_per_n`` (c_max) takes the same c and gradient (:func:`pose_compliance`)
+with any objective.
 
 Multistart: start 0 is the stated design clipped into the box, starts 1 .. N-1 a Latin hypercube drawn from
 ``numpy.random.default_rng(seed)``; a start whose wall is below the minimum has its inner diameter (or its outer)
@@ -44,6 +47,8 @@ FTOL = 1e-9
 MASS_RTOL = 1e-6
 WALL_ATOL = 1e-9
 FREQ_RTOL = 1e-6
+#: The tool compliance constraint's feasibility tolerance (relative to c_max).
+COMPLIANCE_RTOL = 1e-6
 #: A constraint within this (relative, scaled) of its bound is reported active.
 ACTIVE_TOL = 1e-4
 #: The mass function's central-difference step, relative to the box.
@@ -64,7 +69,7 @@ class Evaluation:
     df_k: np.ndarray  # (p, v), Hz per unit
     f_1: np.ndarray  # (p,)
     df_1: np.ndarray  # (p, v)
-    c: np.ndarray | None = None  # (p,) the tool compliance along z (m/N), min_max_tool_compliance
+    c: np.ndarray | None = None  # (p,) the tool compliance along z (m/N): the objective's or the constraint's
     dc: np.ndarray | None = None  # (p, v), m/N per unit
 
 
@@ -105,14 +110,18 @@ class Evaluator:
                 self._cache[key] = out
                 return out
             k = p.mode - 1
-            rows = []
+            rows, cs = [], []
             for pose in p.poses:
                 set_pose(model, data, pose)
                 d = compute_frequency_derivatives(model, data, p.variables, n_modes=p.mode)
                 rows.append((d.freq_hz[k], d.frequency_derivatives[:, k], d.freq_hz[0], d.frequency_derivatives[:, 0]))
+                if p.tool_compliance_max_m_per_n is not None:
+                    cs.append(pose_compliance(model, data, p.variables))
         self.count += 1
         out = Evaluation(np.array([r[0] for r in rows]), np.array([r[1] for r in rows]),
                          np.array([r[2] for r in rows]), np.array([r[3] for r in rows]))
+        if cs:
+            out.c, out.dc = np.array([c for c, _ in cs]), np.array([dc for _, dc in cs])
         if len(self._cache) > 64:
             self._cache.clear()
         self._cache[key] = out
@@ -122,25 +131,17 @@ class Evaluator:
         """The tool compliance along z at every pose and its exact gradient, c = s^T K^-1 s with s the tool map's
         z row, dc/dx = -u^T (dK/dx) u (u = K^-1 s; the tool map does not depend on the variables, checked when the
         spec was read); f1 at every pose (its gradient with ``f_min_hz`` only)."""
-        import scipy.sparse as sp
-        import scipy.sparse.linalg as spla
-
-        from ..arm.hybrid import tool_map
-        from ..core.assembly import assemble
         from ..core.modal import compute_modes
         from ..core.model import set_pose
-        from .derivatives import compute_frequency_derivatives, matrix_derivatives
+        from .derivatives import compute_frequency_derivatives
 
         p = self.problem
         c, dc, f1, df1 = [], [], [], []
         for pose in p.poses:
             set_pose(model, data, pose)
-            assemble(model, data)
-            s = tool_map(model, data).toarray()[2]
-            K = sp.csc_matrix(data.K) if sp.issparse(data.K) else np.asarray(data.K)
-            u = spla.splu(K).solve(s) if sp.issparse(K) else np.linalg.solve(K, s)
-            c.append(float(s @ u))
-            dc.append([-float(u @ (matrix_derivatives(model, data, v)[0] @ u)) for v in p.variables])
+            c_i, dc_i = pose_compliance(model, data, p.variables)
+            c.append(c_i)
+            dc.append(dc_i)
             if p.f_min_hz is not None:
                 d = compute_frequency_derivatives(model, data, p.variables, n_modes=1)
                 f1.append(d.freq_hz[0])
@@ -150,6 +151,26 @@ class Evaluator:
                 df1.append(np.zeros(len(p.variables)))
         f1, df1 = np.array(f1), np.array(df1)
         return Evaluation(f1, df1, f1, df1, np.array(c), np.array(dc))
+
+
+def pose_compliance(model, data, variables) -> tuple:
+    """The tool compliance along z at the pose set in ``data`` (m/N), c = s^T K^-1 s (s the tool map's z row,
+    one sparse LU of K), and its exact gradient dc/dx = -u^T (dK/dx) u (u = K^-1 s, the tool map held fixed:
+    the spec's variables leave it alone, :func:`~srrr_pin.optimize.problem.problem_from_dict`); K assembled here
+    unless ``data`` holds it.  The objective's and the constraint's one computation."""
+    import scipy.sparse as sp
+    import scipy.sparse.linalg as spla
+
+    from ..arm.hybrid import tool_map
+    from ..core.assembly import assemble
+    from .derivatives import matrix_derivatives
+
+    if data.K is None:
+        assemble(model, data)
+    s = tool_map(model, data).toarray()[2]
+    K = sp.csc_matrix(data.K) if sp.issparse(data.K) else np.asarray(data.K)
+    u = spla.splu(K).solve(s) if sp.issparse(K) else np.linalg.solve(K, s)
+    return float(s @ u), np.array([-float(u @ (matrix_derivatives(model, data, v)[0] @ u)) for v in variables])
 
 
 def frequency_scale(problem: Problem, ref: float) -> float:
@@ -228,7 +249,9 @@ def worst_case(problem: Problem, x, evaluator: Evaluator | None = None) -> dict:
 
     ``worst`` is the objective's worst case: the lowest f_k (Hz; also ``worst_f_hz``), or for
     :data:`~srrr_pin.optimize.problem.COMPLIANCE` the highest tool compliance along z (m/N; also
-    ``worst_c_m_per_n``, with ``c_m_per_n`` per pose, and ``worst_f_hz`` the lowest f1 beside it).
+    ``worst_c_m_per_n``, with ``c_m_per_n`` per pose, and ``worst_f_hz`` the lowest f1 beside it).  With the
+    constraint ``tool_compliance_max_m_per_n`` a frequency objective's point has ``worst_c_m_per_n`` and
+    ``c_m_per_n`` too.
     """
     e = (evaluator or Evaluator(problem))(x)
     common = dict(min_f1_hz=float(e.f_1.min()), mass_kg=problem.mass(x), wall_m=problem.wall(x))
@@ -236,13 +259,15 @@ def worst_case(problem: Problem, x, evaluator: Evaluator | None = None) -> dict:
         i = int(np.argmax(e.c))
         return dict(worst=float(e.c[i]), worst_c_m_per_n=float(e.c[i]), worst_pose=problem.poses[i].name,
                     c_m_per_n=e.c.tolist(), worst_f_hz=float(e.f_1.min()), f_k_hz=e.f_1.tolist(), **common)
+    if e.c is not None:
+        common.update(worst_c_m_per_n=float(e.c.max()), c_m_per_n=e.c.tolist())
     i = int(np.argmin(e.f_k))
     return dict(worst=float(e.f_k[i]), worst_f_hz=float(e.f_k[i]), worst_pose=problem.poses[i].name,
                 f_k_hz=e.f_k.tolist(), **common)
 
 
 def feasible(problem: Problem, x, point: dict, budget: float, f_ref: float) -> bool:
-    """Inside the box, the mass budget, the wall and f_min, to the tolerances of this module."""
+    """Inside the box, the mass budget, the wall, f_min and the tool compliance, to the tolerances of this module."""
     x = np.asarray(x)
     if np.any(x < np.array(problem.lower) - 1e-12) or np.any(x > np.array(problem.upper) + 1e-12):
         return False
@@ -250,11 +275,15 @@ def feasible(problem: Problem, x, point: dict, budget: float, f_ref: float) -> b
         return False
     if point["wall_m"] is not None and point["wall_m"] < problem.wall_min_m - WALL_ATOL:
         return False
+    c_max = problem.tool_compliance_max_m_per_n
+    if c_max is not None and point["worst_c_m_per_n"] > c_max * (1 + COMPLIANCE_RTOL):
+        return False
     return problem.f_min_hz is None or point["min_f1_hz"] >= problem.f_min_hz - FREQ_RTOL * f_ref
 
 
 def active_constraints(problem: Problem, x, point: dict, budget: float, f_ref: float) -> list:
-    """The constraints at their bounds at ``x``: ``mass``, ``wall``, ``f_min``, ``NAME >= lo``, ``NAME <= hi``."""
+    """The constraints at their bounds at ``x``: ``mass``, ``wall``, ``f_min``, ``tool_compliance`` (the
+    constraint ``tool_compliance_max_m_per_n``), ``NAME >= lo``, ``NAME <= hi``."""
     out = []
     if (budget - point["mass_kg"]) / budget < ACTIVE_TOL:
         out.append("mass")
@@ -262,6 +291,9 @@ def active_constraints(problem: Problem, x, point: dict, budget: float, f_ref: f
         out.append("wall")
     if problem.f_min_hz is not None and (point["min_f1_hz"] - problem.f_min_hz) / f_ref < ACTIVE_TOL:
         out.append("f_min")
+    c_max = problem.tool_compliance_max_m_per_n
+    if c_max is not None and (c_max - point["worst_c_m_per_n"]) / c_max < ACTIVE_TOL:
+        out.append("tool_compliance")
     u = to_u(problem, x)
     for name, value in zip(problem.variables, u):
         if value < ACTIVE_TOL:
@@ -307,6 +339,12 @@ def run_start(problem: Problem, u0, budget: float, f_ref: float, index: int = 0)
         constraints.append(dict(
             type="ineq", fun=lambda z: ev(to_x(problem, z[:v])).f_1 / fs - fmin / fs,
             jac=lambda z: np.hstack([ev(to_x(problem, z[:v])).df_1 * span / fs,
+                                     np.zeros((len(problem.poses), 1))])))
+    if problem.tool_compliance_max_m_per_n is not None:
+        cmax = problem.tool_compliance_max_m_per_n
+        constraints.append(dict(
+            type="ineq", fun=lambda z: (cmax - ev(to_x(problem, z[:v])).c) / cmax,
+            jac=lambda z: np.hstack([-ev(to_x(problem, z[:v])).dc * span / cmax,
                                      np.zeros((len(problem.poses), 1))])))
     out = dict(start=index, u0=[float(a) for a in u0], x0=to_x(problem, u0).tolist(), status="ok", error=None)
     try:
@@ -432,8 +470,8 @@ class OptimizeResult:
 
 
 def lightest_design(problem: Problem, f_ref: float) -> dict:
-    """The lightest design in the box with the wall (and f_min, with its exact gradients): SLSQP from the stated
-    design clipped into the box."""
+    """The lightest design in the box with the wall (and f_min and the tool compliance, with their exact
+    gradients): SLSQP from the stated design clipped into the box."""
     from scipy.optimize import minimize
 
     v = len(problem.variables)
@@ -452,6 +490,10 @@ def lightest_design(problem: Problem, f_ref: float) -> dict:
         fmin = problem.f_min_hz
         constraints.append(dict(type="ineq", fun=lambda u: (ev(to_x(problem, u)).f_1 - fmin) / fs,
                                 jac=lambda u: ev(to_x(problem, u)).df_1 * span / fs))
+    if problem.tool_compliance_max_m_per_n is not None:
+        cmax = problem.tool_compliance_max_m_per_n
+        constraints.append(dict(type="ineq", fun=lambda u: (cmax - ev(to_x(problem, u)).c) / cmax,
+                                jac=lambda u: -ev(to_x(problem, u)).dc * span / cmax))
     res = minimize(lambda u: problem.mass(to_x(problem, u)) / m0, u0,
                    jac=lambda u: mass_gradient(problem, to_x(problem, u)) * span / m0, method="SLSQP",
                    bounds=[(0.0, 1.0)] * v, constraints=constraints, options=dict(maxiter=MAX_ITER, ftol=1e-12))

@@ -346,3 +346,98 @@ def test_min_max_tool_compliance_refuses_what_it_cannot_differentiate(base, vari
         problem_from_dict({"base": base, "poses": ["paper1"], "variables": variables,
                            "constraints": {"mass_max_kg": 60.0, "wall_min_m": WALL_MIN},
                            "objective": "min_max_tool_compliance"})
+
+
+def test_a_tool_compliance_limit_below_the_f1_optimums_is_kept_and_active(tmp_path):
+    """``constraints.tool_compliance_max_m_per_n`` with ``max_min_f1``: the hybrid's tubes with a mass budget that
+    does not bind (200 kg), where the f1 optimum (a thinner wall, lighter rods) and the stiffest tube (the thickest
+    wall) differ.  A limit 0.1 % below the unconstrained optimum's compliance (whole static solves) is kept to 1e-6,
+    reported active, and costs f1 (the worst f1 at most the unconstrained one's)."""
+    constraints = {"mass_max_kg": 200.0, "wall_min_m": WALL_MIN}
+    spec = write_spec(tmp_path, base=HYBRID, poses=["paper1", "paper2"], constraints=constraints)
+    free = tmp_path / "free"
+    assert main(["optimize", str(spec), "--out", str(free), "--starts", "2"]) == 0
+    free_summary = json.loads((free / "summary.json").read_text())
+    poses = problem_from_dict(json.loads(spec.read_text()), tmp_path).poses
+    c_free = max(tool_compliance_z(HYBRID, free_summary["design"], pose) for pose in poses)
+    limit = 0.999 * c_free
+    spec = write_spec(tmp_path, base=HYBRID, poses=["paper1", "paper2"],
+                      constraints={**constraints, "tool_compliance_max_m_per_n": limit})
+    out = tmp_path / "limited"
+    assert main(["optimize", str(spec), "--out", str(out), "--starts", "2"]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["feasible"] and summary["constraints"]["tool_compliance_max_m_per_n"] == limit
+    whole = [tool_compliance_z(HYBRID, summary["design"], pose) for pose in poses]
+    assert max(whole) <= limit * (1 + 1e-6)
+    assert summary["worst_tool_compliance_z_m_per_n"] == pytest.approx(max(whole), rel=1e-9)
+    assert summary["tool_compliance_z_m_per_n_per_pose"] == pytest.approx(whole, rel=1e-9)
+    assert len(summary["f_hz_per_pose"]) == 2 and min(summary["f_hz_per_pose"]) == summary["worst_f1_hz"]
+    assert "tool_compliance" in summary["active_constraints"]
+    assert "tool_compliance" not in free_summary["active_constraints"]
+    assert summary["worst_f1_hz"] <= free_summary["worst_f1_hz"] * (1 + 1e-9)
+    assert summary["design"]["rod_inner_diameter"] < free_summary["design"]["rod_inner_diameter"]  # a thicker wall
+
+
+@pytest.mark.parametrize("base, variables, key, names", [
+    (BASE, BOX, "constraints.tool_compliance_max_m_per_n", "base.arm"),  # no arm
+    (HYBRID, {"arm.mount[2]": [0.0, 0.1]}, "variables.arm.mount[2]", "constraints.tool_compliance_max_m_per_n"),
+])
+def test_a_tool_compliance_limit_refuses_what_it_cannot_differentiate(tmp_path, capsys, monkeypatch, base, variables,
+                                                                       key, names):
+    import srrr_pin.optimize.solve as solve
+
+    def no_work(*args, **kwargs):
+        raise AssertionError("the optimisation ran")
+
+    monkeypatch.setattr(solve, "optimize", no_work)
+    spec = write_spec(tmp_path, base=base, poses=["paper1"], variables=variables,
+                      constraints={"mass_max_kg": 60.0, "wall_min_m": WALL_MIN, "tool_compliance_max_m_per_n": 1e-5})
+    capsys.readouterr()
+    assert main(["optimize", str(spec), "--out", str(tmp_path / "out")]) == 2
+    err = [line for line in capsys.readouterr().err.strip().splitlines() if "warning" not in line]  # the UR5's
+    assert len(err) == 1 and key in err[0] and names in err[0] and err[0].startswith("srrr-pin: error:"), err
+    assert not (tmp_path / "out").exists()
+    with pytest.raises(SpecError, match=re.escape(key)):
+        problem_from_dict(json.loads(spec.read_text()), tmp_path)
+    with pytest.raises(SpecError, match="constraints.tool_compliance_max_m_per_n: must be positive"):
+        problem_from_dict({**json.loads(spec.read_text()), "constraints": {
+            "mass_max_kg": 60.0, "wall_min_m": WALL_MIN, "tool_compliance_max_m_per_n": -1.0}}, tmp_path)
+
+
+def test_a_relative_urdf_in_base_arm_robot_is_found_beside_the_spec(tmp_path, monkeypatch):
+    """``base.arm.robot`` as a URDF path relative to SPEC.json's folder (a copy of the UR5's URDF, in a subfolder
+    and beside the spec), read from another working directory: made absolute, the same problem as the named arm;
+    an unknown name is refused naming the key and the known arms."""
+    from srrr_pin.arm.loader import ARMS, arm_urdf_path
+    from srrr_pin.optimize.problem import load_problem
+    from srrr_pin.optimize.solve import Evaluator
+
+    (tmp_path / "arms").mkdir()
+    shutil.copy(arm_urdf_path("ur5"), tmp_path / "arms" / "my_arm.urdf")
+    shutil.copy(arm_urdf_path("ur5"), tmp_path / "my_arm.xml")  # an existing file beside the spec, any suffix
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    monkeypatch.chdir(elsewhere)
+    named = write_spec(tmp_path, base=HYBRID, poses=["paper1", "paper2"], objective="min_max_tool_compliance",
+                       constraints={"mass_max_kg": 200.0, "wall_min_m": WALL_MIN})
+    reference = load_problem(named)
+    x = np.array(reference.stated())
+    c_named = Evaluator(reference)(x).c
+    for robot in ("arms/my_arm.urdf", "my_arm.xml"):
+        spec = write_spec(tmp_path, base={**HYBRID, "arm": {"robot": robot}}, poses=["paper1", "paper2"],
+                          objective="min_max_tool_compliance",
+                          constraints={"mass_max_kg": 200.0, "wall_min_m": WALL_MIN})
+        problem = load_problem(spec)
+        assert problem.base["arm"]["robot"] == str((tmp_path / robot).resolve())
+        assert problem.arm_mass_kg == pytest.approx(reference.arm_mass_kg, rel=1e-12)
+        assert Evaluator(problem)(x).c == pytest.approx(c_named, rel=1e-12)
+    out = tmp_path / "out"
+    assert main(["optimize", str(spec), "--out", str(out), "--starts", "1"]) == 0
+    assert json.loads((out / "summary.json").read_text())["feasible"]
+    assert json.loads((out / "model.json").read_text())["arm"]["robot"] == str((tmp_path / "my_arm.xml").resolve())
+    spec = write_spec(tmp_path, base={**HYBRID, "arm": {"robot": "ur7"}}, poses=["paper1"])
+    with pytest.raises(SpecError, match=r"base\.arm\.robot: unknown arm 'ur7'; named arms: " + ", ".join(ARMS)):
+        load_problem(spec)
+    spec = write_spec(tmp_path, base={**HYBRID, "arm": {"robot": "missing.urdf"}}, poses=["paper1"])
+    with pytest.raises(SpecError, match="missing.urdf"):
+        load_problem(spec)

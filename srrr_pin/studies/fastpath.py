@@ -50,6 +50,8 @@ from ..errors import SrrrPinError
 DEFAULT_ROD_MODES = 0
 #: Residual bound of subspace iteration (relative eigenvalue error ~ its square / relative gap).
 DEFAULT_TOL = 1e-4
+#: Smallest tol^2 for which the residual bound is computed without forming the residuals.
+SHORT_RESIDUAL = 1e-10
 #: Largest relative residual correction accepted: beyond it the first-order expansion
 #: is not trustworthy (interior rod modes too close to the wanted ones).
 MAX_CORRECTION = 0.02
@@ -92,24 +94,38 @@ def warm_subspace_iteration(K, M, X, n_modes: int, tol: float = DEFAULT_TOL, max
         M X (for the next pose's extrapolation).
     iterations : int
     """
-    L, info = lapack.dpotrf(K, lower=1)
-    if info != 0:
-        return None, None, None, 0
+    # K and M are symmetric: their transposes are the Fortran-ordered arrays LAPACK takes (no copies)
     p = n_modes
-    q = X.shape[1]
+    Mt = M.T
+    L = None
+    # x mass-normalised and x^T K x = theta: r^T K^-1 r = theta^2 (M x)^T K^-1 (M x) - theta, so
+    # eta^2 = theta |L^-1 M x|^2 - 1 (>= 0 by Cauchy-Schwarz) without forming r; its rounding (seen
+    # below 1e-12 at t = 10) is far below tol^2 = 1e-8, and a tight tol forms r instead
+    short = tol * tol >= SHORT_RESIDUAL
     for it in range(1, max_iter + 1):
-        Y = M @ X
-        Xb, _ = lapack.dpotrs(L, Y, lower=1)  # K Xb = Y
-        YM = np.hstack([Y, M @ Xb])  # [K Xb, M Xb]
-        P = Xb.T @ YM  # [Xb^T K Xb, Xb^T M Xb]
-        w, Q, info = lapack.dsygv(P[:, :q], P[:, q:], itype=1, jobz="V", uplo="L")
+        Y = (X.T @ Mt).T  # M X, Fortran-ordered
+        if L is None:  # the Cholesky factor of K and the first solution in one LAPACK call
+            L, Xb, info = lapack.dposv(K.T, Y, lower=1)
+            if info != 0:
+                return None, None, None, 0
+        else:
+            Xb, _ = lapack.dpotrs(L, Y, lower=1)  # K Xb = Y
+        MXb = M @ Xb
+        # the Rayleigh quotients Xb^T K Xb = Xb^T Y and Xb^T M Xb (symmetric: C order serves as Fortran's)
+        w, Q, info = lapack.dsygv(Y.T @ Xb, MXb.T @ Xb, itype=1, jobz="V", uplo="L", overwrite_a=1,
+                                  overwrite_b=1)
         if info != 0:
             return None, None, None, 0
-        MX = YM[:, q:] @ Q  # M x of the Ritz vectors (K x = Y Q)
-        R = Y @ Q[:, :p] - MX[:, :p] * w[:p]  # the wanted pairs' residuals K x - theta M x
-        Z, _ = lapack.dtrtrs(L, R, lower=1)
+        MX = (Q.T @ MXb.T).T  # M x of the Ritz vectors (K x = Y Q), Fortran-ordered
+        if short:
+            Z, _ = lapack.dtrtrs(L, MX[:, :p], lower=1)
+            eta2 = w[:p] * (Z * Z).sum(axis=0) - 1.0
+        else:
+            R = (Q[:, :p].T @ Y.T).T - MX[:, :p] * w[:p]  # the wanted pairs' residuals K x - theta M x
+            Z, _ = lapack.dtrtrs(L, R, lower=1, overwrite_b=1)
+            eta2 = (Z * Z).sum(axis=0) / w[:p]
         X = Xb @ Q
-        if np.max(np.einsum("ij,ij->j", Z, Z) / w[:p]) <= tol * tol:
+        if np.max(eta2) <= tol * tol:
             return w, X, MX, it
     return None, None, None, max_iter
 

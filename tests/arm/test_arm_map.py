@@ -42,7 +42,8 @@ def test_tool_compliance_map(hybrid, tmp_path, capsys):
     rc = main(["map", "--model", str(tmp_path / "hybrid.json"), "--quantity", "tool_compliance_z",
                "--xy-range", "-0.05:0.05:0.05", "--out", str(tmp_path / "m")])
     assert rc == 0
-    assert sorted(p.name for p in (tmp_path / "m").iterdir()) == ["map.csv", "tool_compliance_z.png"]
+    assert sorted(p.name for p in (tmp_path / "m").iterdir()) == [".srrr-pin-result.json", "map.csv",
+                                                                 "tool_compliance_z.png"]
     rows = list(csv.DictReader(open(tmp_path / "m" / "map.csv")))
     assert len(rows) == 9 and list(rows[0]) == ["x", "y", "z", "tool_compliance_z_m_per_n"]
     assert float(rows[5]["tool_compliance_z_m_per_n"]) == pytest.approx(wmap.tool_compliance_z[1, 2], rel=1e-9)

@@ -180,6 +180,27 @@ def _numbers(values, where: str, count: int, unit: str) -> tuple:
     return tuple(out)
 
 
+def rebase_robot(arm, folder, where: str, error=ModelFileError) -> None:
+    """A spec file's ``arm.robot`` made absolute in place where it is a relative URDF path, found in ``folder``
+    (the spec's; the workers may run elsewhere): a name of :data:`ARMS` or an absolute path stays, a path
+    ending in ``.urdf`` or naming an existing file in ``folder`` becomes absolute.
+
+    Raises
+    ------
+    error
+        ``robot`` neither a known arm nor such a path: ``where`` (``base.arm``, ``designs[1].arm``) and the
+        known arms named.
+    """
+    robot = arm.get("robot") if isinstance(arm, dict) else None
+    if not isinstance(robot, str) or not robot or robot in ARMS or Path(robot).is_absolute():
+        return
+    beside = Path(folder) / robot
+    if Path(robot).suffix.lower() != ".urdf" and not beside.exists():  # a name, and not a known one
+        raise error(f"{where}.robot: unknown arm {robot!r}; named arms: {', '.join(ARMS)}, or give the path of a "
+                    "URDF file (relative to the spec's folder)")
+    arm["robot"] = str(beside.resolve())
+
+
 def arm_from_dict(obj, where: str = "arm") -> ArmSpec:
     """An :class:`ArmSpec` from the model file's ``arm`` object (every key but ``robot`` optional)."""
     if not isinstance(obj, dict):

@@ -15,7 +15,7 @@ SPEC.json (docs/optimisation.md)::
 * ``variables``: name -> ``[lo, hi]``, names as a model file names its numbers
   (:mod:`srrr_pin.optimize.variables`), each differentiable (:func:`~srrr_pin.optimize.derivatives.check_variable`).
 * ``base.arm.robot``: a name of :data:`~srrr_pin.arm.loader.ARMS`, or a URDF path; a relative path is found
-  beside SPEC.json (:func:`rebase_arm`), as ``srrr-pin sweep`` finds it.
+  beside SPEC.json (:func:`~srrr_pin.arm.loader.rebase_robot`), as ``srrr-pin sweep`` finds it.
 * ``constraints``: ``mass_max_kg`` (the total mass, :func:`total_mass`), ``wall_min_m`` (the tube's wall
   ``(outer - inner) / 2``), optional ``f_min_hz`` (f1 at every pose at least this), optional
   ``tool_compliance_max_m_per_n`` (a model with an arm: the tool compliance along z at every pose at most this;
@@ -195,29 +195,6 @@ def _number(value, where: str, positive: bool = False) -> float:
     return float(value)
 
 
-def rebase_arm(base: dict, folder, where: str) -> None:
-    """``base.arm.robot`` made absolute in place where it is a relative URDF path (found in ``folder``, SPEC.json's),
-    as :func:`srrr_pin.studies.sweep.load_spec` does: a name of :data:`~srrr_pin.arm.loader.ARMS` stays, a path
-    ending in ``.urdf`` or naming an existing file beside the spec becomes absolute.
-
-    Raises
-    ------
-    SpecError
-        ``base.arm.robot`` neither a known arm nor a path (naming the key and the known arms).
-    """
-    from ..arm.loader import ARMS
-
-    arm = base.get("arm")
-    robot = arm.get("robot") if isinstance(arm, dict) else None
-    if not isinstance(robot, str) or not robot or robot in ARMS or Path(robot).is_absolute():
-        return
-    beside = Path(folder) / robot
-    if Path(robot).suffix.lower() != ".urdf" and not beside.exists():  # a name, and not a known one
-        raise SpecError(f"{where}: base.arm.robot: unknown arm {robot!r}; named arms: {', '.join(ARMS)}, or give "
-                        "the path of a URDF file (relative to SPEC.json's folder)")
-    arm["robot"] = str(beside.resolve())
-
-
 def load_problem(path) -> Problem:
     """Read and check SPEC.json (the pose file relative to its folder): every error before any solve."""
     from ..io.tables import read_json
@@ -265,7 +242,9 @@ def problem_from_dict(spec, folder=".", source: str = "spec") -> Problem:
     if not isinstance(base, dict):
         raise SpecError(f"{source}: base: must be a model file's object")
     base = copy.deepcopy(base)
-    rebase_arm(base, folder, source)
+    from ..arm.loader import rebase_robot
+
+    rebase_robot(base.get("arm"), folder, f"{source}: base.arm", SpecError)
     try:
         model = model_from_dict(base, f"{source}: base")
     except SrrrPinError as exc:

@@ -121,7 +121,7 @@ def _model_dict(base: dict, design: dict) -> dict:
 
 def load_spec(path) -> dict:
     """Read SPEC.json (``poses`` and an arm's URDF path made relative to its folder)."""
-    from ..arm.loader import ARMS
+    from ..arm.loader import rebase_robot
 
     path = Path(path)
     spec = read_json(path, SweepSpecError)
@@ -136,13 +136,7 @@ def load_spec(path) -> dict:
     if isinstance(designs, list):
         arms += [(f"designs[{i}]", d.get("arm")) for i, d in enumerate(designs) if isinstance(d, dict)]
     for where, arm in arms:
-        robot = arm.get("robot") if isinstance(arm, dict) else None
-        if isinstance(robot, str) and robot and robot not in ARMS and not Path(robot).is_absolute():
-            beside = path.parent / robot
-            if Path(robot).suffix.lower() != ".urdf" and not beside.exists():  # a name, and not a known one
-                raise SweepSpecError(f"{path}: {where}.arm.robot: unknown arm {robot!r}; named arms: "
-                                     f"{', '.join(ARMS)}, or give the path of a URDF file")
-            arm["robot"] = str(beside.resolve())
+        rebase_robot(arm, path.parent, f"{path}: {where}.arm", SweepSpecError)
     return spec
 
 

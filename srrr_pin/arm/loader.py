@@ -266,6 +266,13 @@ class ArmModel:
         return self.spec.robot
 
     @property
+    def mass(self) -> float:
+        """The arm's total mass (kg): every link's, as Pinocchio's model of the URDF holds them."""
+        import pinocchio as pin
+
+        return float(pin.computeTotalMass(self.pin_model))
+
+    @property
     def stiffness(self) -> np.ndarray:
         """diag of the joint springs in use (N m/rad), shape (6,)."""
         return np.array(self.spec.joint_stiffness if self.joint_stiffness is None else self.joint_stiffness)

@@ -150,12 +150,8 @@ def total_mass(obj: dict, arm_mass_kg: float = 0.0) -> float:
 
 
 def arm_mass(model) -> float:
-    """The mass (kg) of the arm's links (its URDF's ``<inertial><mass>``), 0 without an arm."""
-    if model.arm is None:
-        return 0.0
-    from ..arm.loader import _urdf_links
-
-    return float(sum(v[0] for v in _urdf_links(Path(model.arm.urdf)).values()))
+    """The mass (kg) of the arm's links (:attr:`~srrr_pin.arm.loader.ArmModel.mass`), 0 without an arm."""
+    return 0.0 if model.arm is None else model.arm.mass
 
 
 def grid_poses_of(poses: dict, parameters, where: str, check_reach: bool = True) -> list:

@@ -184,7 +184,17 @@ def test_a_bad_out_is_refused_before_the_spec_is_read(tmp_path, capsys):
     assert (tmp_path / "taken" / "mine.txt").read_text() == "keep"
 
 
+def _urdf_mass(path) -> float:
+    """The links' masses summed from the URDF by yourdfpy: independent of Pinocchio and of our parser."""
+    import yourdfpy
+
+    robot = yourdfpy.URDF.load(str(path), load_meshes=False, build_scene_graph=False).robot
+    return sum(link.inertial.mass for link in robot.links if link.inertial is not None)
+
+
 def test_the_total_mass_counts_the_effects_and_the_arm():
+    from srrr_pin.arm.loader import ArmSpec, load_arm
+
     base = total_mass({})
     assert base == pytest.approx(stated_mass(), rel=1e-12)
     effects = [{"family": "joint_mass", "joint": "B", "m": 0.5},  # at the four limbs' B
@@ -196,7 +206,8 @@ def test_the_total_mass_counts_the_effects_and_the_arm():
                                  "variables": {"arm.mount[2]": [0.0, 0.1]},
                                  "constraints": {"mass_max_kg": 60.0, "wall_min_m": 0.0},
                                  "objective": "max_min_f2"})
-    assert 15.0 < problem.arm_mass_kg < 25.0  # the UR5's links (about 18.4 kg in its URDF)
+    ur5 = load_arm(ArmSpec("ur5"), warn=False).urdf
+    assert problem.arm_mass_kg == pytest.approx(_urdf_mass(ur5), rel=1e-12)  # 20.99 kg
     assert problem.mass(problem.stated()) == pytest.approx(base + problem.arm_mass_kg)
     assert problem.mode == 2
 

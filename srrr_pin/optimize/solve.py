@@ -31,13 +31,13 @@ depend on the scheduler.  The best feasible optimum (the highest worst-case f_k,
 from __future__ import annotations
 
 import os
-import sys
 import time
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from ..errors import SrrrPinError
+from ..studies.tasks import Tasks
 from .problem import Problem
 
 #: SLSQP's settings: iterations, and its tolerance on the scaled objective s (about 1: a relative 1e-9 of t).
@@ -390,71 +390,6 @@ def best_of(results: list, minimise: bool = False) -> dict | None:
 
 
 @dataclass
-class Runner:
-    """Runs start tasks serially or on Dask (a LocalCluster of ``workers``, or the scheduler at ``scheduler``)."""
-
-    scheduler: str | None = None
-    workers: int | None = None
-    progress: bool = False
-    _client: object = None
-    _cluster: object = None
-
-    @property
-    def label(self) -> str:
-        if self.scheduler is not None:
-            return self.scheduler
-        return f"local:{self.workers}" if self.workers else "serial"
-
-    def __enter__(self):
-        if self.scheduler is None and not self.workers:
-            return self
-        from dask.distributed import Client, LocalCluster
-
-        if self.scheduler is None:
-            self._cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1, processes=True,
-                                         dashboard_address=":0", silence_logs=40)
-            self._client = Client(self._cluster)
-        else:
-            self._client = Client(self.scheduler)
-        self._client.run(warm_up)
-        return self
-
-    def __exit__(self, *exc):
-        if self._client is not None:
-            self._client.close()
-        if self._cluster is not None:
-            self._cluster.close()
-
-    def map(self, problem: Problem, us: list, budget: float, f_ref: float, desc: str = "starts") -> list:
-        bar = None
-        if self.progress:
-            from tqdm import tqdm
-
-            bar = tqdm(total=len(us), desc=desc, unit="start", file=sys.stderr)
-        results = {}
-        try:
-            if self._client is None:
-                for i, u in enumerate(us):
-                    results[i] = run_start(problem, u, budget, f_ref, i)
-                    if bar is not None:
-                        bar.update(1)
-            else:
-                from dask.distributed import as_completed
-
-                futures = [self._client.submit(run_start, problem, u, budget, f_ref, i, pure=False,
-                                               key=f"srrr-start-{desc}-{i}") for i, u in enumerate(us)]
-                for future in as_completed(futures):
-                    r = future.result()
-                    results[r["start"]] = r
-                    if bar is not None:
-                        bar.update(1)
-        finally:
-            if bar is not None:
-                bar.close()
-        return [results[i] for i in range(len(us))]
-
-
-@dataclass
 class OptimizeResult:
     """What ``srrr-pin optimize`` writes (:mod:`srrr_pin.optimize.output`)."""
 
@@ -525,16 +460,21 @@ def optimize(problem: Problem, n_starts: int = 4, seed: int = 0, front: int = 0,
     stated.update(x=x_stated.tolist(), inside_box=inside, feasible=inside and feasible(
         problem, x_stated, stated, problem.mass_max_kg, frequency_scale(problem, f_ref)))
     t0 = time.perf_counter()
-    with Runner(scheduler, workers, progress) as runner:
-        results = runner.map(problem, us, problem.mass_max_kg, f_ref)
+
+    def multistart(budget: float, batch: int, desc: str) -> list:
+        return tasks.map(run_start, [(problem, u, budget, f_ref, i) for i, u in enumerate(us)],
+                         key=f"srrr-start-{batch}", progress=desc if progress else None, unit="start")
+
+    with Tasks(scheduler, workers, warm_up=warm_up) as tasks:
+        results = multistart(problem.mass_max_kg, 0, "starts")
         points, lightest = [], None
         if front:
             lightest = lightest_design(problem, f_ref)
             budgets = np.linspace(lightest["mass_kg"] * (1 + 1e-9), problem.mass_max_kg, front)
             for i, budget in enumerate(budgets[:-1]):
-                run = runner.map(problem, us, float(budget), f_ref, desc=f"front {i + 1}/{front}")
+                run = multistart(float(budget), i + 1, f"front {i + 1}/{front}")
                 points.append(dict(budget_kg=float(budget), best=best_of(run, problem.compliance)))
             points.append(dict(budget_kg=float(problem.mass_max_kg), best=best_of(results, problem.compliance)))
     seconds = time.perf_counter() - t0
-    return OptimizeResult(problem, best_of(results, problem.compliance), stated, results, seconds, runner.label, seed,
+    return OptimizeResult(problem, best_of(results, problem.compliance), stated, results, seconds, tasks.label, seed,
                           points, lightest)

@@ -68,7 +68,6 @@ import csv
 import itertools
 import json
 import math
-import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -77,6 +76,7 @@ import numpy as np
 
 from ..errors import PoseError, SrrrPinError
 from ..io.tables import check_records, read_json
+from .tasks import Tasks
 
 SPEC_KEYS = ("base", "designs", "vary", "grid", "poses", "modes", "solver", "rod_modes")
 DESIGN_KEYS = ("name", "parameters", "effects", "elements_per_rod", "mass", "arm")
@@ -367,52 +367,11 @@ def run_sweep(spec: dict, scheduler: str | None = None, workers: int = 2, proces
     if workers < 1:
         raise SrrrPinError(f"--workers must be >= 1, got {workers}")
     designs, settings = expand(spec, source)
-    bar = None
-    if progress:
-        from tqdm import tqdm
-
-        bar = tqdm(total=len(designs), desc="designs", unit="design", file=sys.stderr)
-    results: dict = {}
-    if scheduler == "serial" and client is None:
+    with Tasks(scheduler, workers, processes, client, warm_up) as tasks:
         t0 = time.perf_counter()
-        for d in designs:
-            results[d.name] = run_design(d, settings)
-            if bar is not None:
-                bar.update(1)
-        label = "serial"
-    else:
-        from dask.distributed import Client, LocalCluster, as_completed
-
-        cluster, own_client = None, client is None
-        if client is not None:
-            label = "client"
-        elif scheduler is None:
-            cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=processes,
-                                   dashboard_address=":0", silence_logs=40)
-            client = Client(cluster)
-            label = f"local:{workers}"
-        else:
-            client = Client(scheduler)
-            label = scheduler
-        try:
-            client.run(warm_up)  # imports on every worker, so that the sweep's time is the designs'
-            t0 = time.perf_counter()
-            futures = [client.submit(run_design, d, settings, key=f"srrr-design-{i}", pure=False)
-                       for i, d in enumerate(designs)]
-            for future in as_completed(futures):
-                r = future.result()
-                results[r["name"]] = r
-                if bar is not None:
-                    bar.update(1)
-        finally:
-            if own_client:
-                client.close()
-            if cluster is not None:
-                cluster.close()
-    seconds = time.perf_counter() - t0
-    if bar is not None:
-        bar.close()
-    return SweepResult(designs, [results[d.name] for d in designs], label, seconds)
+        results = tasks.map(run_design, [(d, settings) for d in designs], key="srrr-design",
+                            progress="designs" if progress else None, unit="design")
+    return SweepResult(designs, results, tasks.label, time.perf_counter() - t0)
 
 
 #: What a sweep writes into its folder (:func:`~srrr_pin.io.outputs.check_output_folder`).

@@ -10,6 +10,11 @@ processes) over the OpenSees pose's CPU time is printed too: it does not depend 
 how busy the machine is.  With it, what was selected and the cross-validated
 frequency error.
 
+``--against TREE`` (a checkout of another commit, e.g. ``git worktree add /tmp/ref bdf4488``) times
+this tree's calibration of the example lab against that tree's, each in a fresh process, alternating
+``--repeat`` times in one command, and prints the ratio of the summed wall times (the issue's limit for
+the wider search: 1.5x the tree before it).
+
 Data: the example lab (``srrr_pin/data/example_lab/train``, default), or
 ``--synthetic``: 12 poses x 6 modes with shapes from an OpenSees truth model with an
 undeclared joint compliance, 0.3 % frequency noise, 3 % shape noise, missing modes
@@ -26,6 +31,8 @@ for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
 import argparse  # noqa: E402
 import platform  # noqa: E402
 import resource  # noqa: E402
+import subprocess  # noqa: E402
+import sys  # noqa: E402
 import time  # noqa: E402
 from pathlib import Path  # noqa: E402
 
@@ -71,13 +78,53 @@ def reference_poses(n: int) -> list:
     return grid_poses(named_pose("paper1"), xs, xs, DEFAULT_Z["paper1"])[::max(1, 441 // n)][:n]
 
 
+#: Run in a fresh process with a tree's package first on the path: its calibration of its example lab, timed.
+_TIMED = """
+import sys, time
+sys.path.insert(0, sys.argv[1])
+import srrr_pin
+assert srrr_pin.__file__.startswith(sys.argv[1]), srrr_pin.__file__
+from srrr_pin.calibration import calibrate
+from srrr_pin.io.measured import read_measured
+data = read_measured(sys.argv[1] + "/srrr_pin/data/example_lab/train")
+t0 = time.perf_counter()
+result = calibrate(data, progress=False, workers=int(sys.argv[2]))
+print(time.perf_counter() - t0, result.selected.spec.name)
+"""
+
+
+def timed_in(tree: Path, workers: int) -> tuple:
+    """(wall seconds, selection) of ``tree``'s calibration of its example lab, in a fresh process."""
+    out = subprocess.run([sys.executable, "-c", _TIMED, str(tree.resolve()), str(workers)], check=True,
+                         capture_output=True, text=True).stdout.strip().splitlines()[-1]
+    wall, name = out.split(" ", 1)
+    return float(wall), name
+
+
+def against(tree: Path, workers: int, repeat: int) -> None:
+    """This tree's calibration against ``tree``'s, alternating ``repeat`` times: the ratio of the wall times."""
+    here = Path(__file__).resolve().parents[1]
+    mine, theirs = [], []
+    for _ in range(repeat):
+        for tree_, times in ((tree, theirs), (here, mine)):
+            wall, name = timed_in(tree_, workers)
+            times.append(wall)
+            print(f"{tree_}: {wall:.1f} s wall, {name}")
+    print(f"this tree / {tree}: {sum(mine) / sum(theirs):.2f}x the wall time ({', '.join(f'{t:.1f}' for t in mine)} s "
+          f"against {', '.join(f'{t:.1f}' for t in theirs)} s; {workers} workers; limit 1.5x)")
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--workers", type=int, nargs="+", default=[2],
                     help="worker counts to time (default 2, as srrr-pin calibrate on 2 cores)")
     ap.add_argument("--synthetic", action="store_true", help="issue 3's synthetic data instead of the example lab")
     ap.add_argument("--opensees-poses", type=int, default=15, help="OpenSees poses timed before and after (15)")
+    ap.add_argument("--against", type=Path, help="time this tree's example-lab calibration against this checkout's")
+    ap.add_argument("--repeat", type=int, default=2, help="alternations with --against (2)")
     args = ap.parse_args()
+    if args.against is not None:
+        return against(args.against, args.workers[0], args.repeat)
     if args.synthetic:
         poses = (workspace_poses(named_pose("paper1"), 8, seed=1)
                  + workspace_poses(named_pose("paper2"), 4, seed=2, prefix="T"))

@@ -399,6 +399,15 @@ def span_rivals(fits, best: Fit, current: Fit, fitter: Fitter, step) -> dict:
     (two such pairs were 80 % of a calibration's time on synthetic data of joint springs and masses).
     A whole rod that a step takes is localised after the step all the same.
 
+    Where a fit searched holds a rod beside another effect, the best fit that adds that rod alone is searched
+    too, even where the pair beats it:
+    a loss near one end of a rod is fitted by its whole rod only in part, and a proxy beside the rod (a
+    drive, a second rod's end) takes the rest, so the pair beats the rod alone until the rod's span is
+    found (EI x 0.4 over [0, 0.2] of one BC rod with 0.05 kg at every sensor: the drive at A with the whole
+    BC rod was searched, localised to [0.1, 0.3], cross-validated score -19 295, and taken; BC over
+    [0, 0.2] alone scores -19 701, and with the sensors' mass -20 155, against -19 866 for the five proxies
+    that the search then selected).
+
     Returns
     -------
     dict
@@ -406,11 +415,17 @@ def span_rivals(fits, best: Fit, current: Fit, fitter: Fitter, step) -> dict:
         rod), by ``spec.candidates`` -> the localisation's entries.
     """
     n_cur = len(current.spec.candidates)
-    rods = [f for f in fits if f.spec.candidates[:n_cur] == current.spec.candidates
-            and 0 < sum(whole_rod(c) for c in f.spec.candidates[n_cur:]) < len(ROD_NAMES)
-            and significantly_better(f, current) and (f is best or not significantly_better(best, f))]
+    rods = sorted((f for f in fits if f.spec.candidates[:n_cur] == current.spec.candidates
+                   and 0 < sum(whole_rod(c) for c in f.spec.candidates[n_cur:]) < len(ROD_NAMES)
+                   and significantly_better(f, current)), key=lambda f: (f.cv_score, f.spec.name))
+    searched = [f for f in rods if f is best or not significantly_better(best, f)][:SPAN_RIVALS]
+    # one whole rod added, nothing else, where a fit searched holds that rod beside another effect
+    alone = [f for f in rods if len(f.spec.candidates) == n_cur + 1
+             and any(f.spec.candidates[-1] in g.spec.candidates for g in searched)]
+    if alone and not any(f is alone[0] for f in searched):
+        searched.append(alone[0])
     out = {}
-    for fit in sorted(rods, key=lambda f: (f.cv_score, f.spec.name))[:SPAN_RIVALS]:
+    for fit in searched:
         located, _, found = localise(fitter.problem, fit, fitter.runner,
                                      lambda jobs: fitter(jobs, step, f"step {step}: spans"), ACCEPT_CV, first=n_cur)
         if not located.implausible:

@@ -108,3 +108,24 @@ def test_a_small_payload_or_a_lighter_softer_alloy_is_ambiguous_from_four_freque
         model = model_from_dict({"effects": [{k: v for k, v in e.items() if k != "std"} for e in effects]},
                                 elements_per_rod=4)
         assert _heldout_measured_modes(model, truth, 4) < 0.4, name  # noise 0.3 %
+
+
+def test_a_loss_at_one_rod_end_beside_the_sensors_own_mass():
+    """EI x 0.4 over [0, 0.2] of limb 1's BC (next to B) and 0.05 kg at every sensor.  Once answered with five
+    proxies: a drive at A on limb 1, BC over [0.1, 0.3], a drive at C on limb 2 and joint masses at B and C (for
+    the sensors' mass), "ambiguous", 0.24 % held out.  The drive at A with the whole BC rod beat the rod alone, and
+    only that pair had its span searched; BC over [0, 0.2] alone predicts better than the pair."""
+    from srrr_pin.calibration.candidates import sensor_masses
+    from srrr_pin.references.synthetic import DEFAULT_SENSORS
+
+    effects = (RodStiffness("BC", 0.4, limb=1, span=(0.0, 0.2)),) + sensor_masses(DEFAULT_SENSORS, 0.05)
+    truth, _, result = _run(effects, seed=12, elements_per_rod=10)
+    names = [c.name for c in result.selected.spec.candidates]
+    assert names == ["rod_stiffness limb 1 BC span [0, 0.2]", "point_mass at every sensor (sensor mass loading)"], \
+        result.message
+    records = selected_effects_json(result.selected)
+    assert records[0]["factor"] == pytest.approx(0.4, abs=0.03)  # seen: 0.399
+    masses = [r["m"] for r in records[1:]]
+    assert len(masses) == len(DEFAULT_SENSORS) and masses[0] == pytest.approx(0.05, rel=0.1)  # seen: 0.0523 kg
+    assert result.verdict == "explained" and not result.rivals, result.message  # seen: 0.277 % cross-validated
+    assert _heldout_error(result_model(result), truth) < 0.1  # seen: 0.043 % (the five proxies: 0.24 %)

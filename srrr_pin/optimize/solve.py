@@ -460,12 +460,11 @@ def optimize(problem: Problem, n_starts: int = 4, seed: int = 0, front: int = 0,
     stated.update(x=x_stated.tolist(), inside_box=inside, feasible=inside and feasible(
         problem, x_stated, stated, problem.mass_max_kg, frequency_scale(problem, f_ref)))
     t0 = time.perf_counter()
-
-    def multistart(budget: float, batch: int, desc: str) -> list:
-        return tasks.map(run_start, [(problem, u, budget, f_ref, i) for i, u in enumerate(us)],
-                         key=f"srrr-start-{batch}", progress=desc if progress else None, unit="start")
-
     with Tasks(scheduler, workers, warm_up=warm_up) as tasks:
+        def multistart(budget: float, batch: int, desc: str) -> list:
+            return tasks.map(run_start, [(problem, u, budget, f_ref, i) for i, u in enumerate(us)],
+                             key=f"srrr-start-{batch}", progress=desc if progress else None, unit="start")
+
         results = multistart(problem.mass_max_kg, 0, "starts")
         points, lightest = [], None
         if front:

@@ -43,7 +43,8 @@ class Tasks:
     processes: bool = True
     client: object = None
     warm_up: object = None
-    _own: list = field(default_factory=list, repr=False)  # the cluster and client this runner started
+    _client: object = field(default=None, repr=False)  # the client this runner started, while it runs
+    _cluster: object = field(default=None, repr=False)  # and its LocalCluster
 
     @property
     def serial(self) -> bool:
@@ -52,7 +53,7 @@ class Tasks:
     @property
     def label(self) -> str:
         """``serial``, ``local:N``, ``client`` or the scheduler's address: where the tasks ran."""
-        if self.client is not None and not self._own:
+        if self.client is not None:
             return "client"
         if self.serial:
             return "serial"
@@ -65,23 +66,18 @@ class Tasks:
             from dask.distributed import Client, LocalCluster
 
             if self.scheduler is None:
-                cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1, processes=self.processes,
-                                       dashboard_address=":0", silence_logs=40)
-                self._own.append(cluster)
-                self.client = Client(cluster)
-            else:
-                self.client = Client(self.scheduler)
-            self._own.insert(0, self.client)
+                self._cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1, processes=self.processes,
+                                             dashboard_address=":0", silence_logs=40)
+            self._client = Client(self._cluster if self._cluster is not None else self.scheduler)
         if self.warm_up is not None:
-            self.client.run(self.warm_up)
+            (self.client or self._client).run(self.warm_up)
         return self
 
     def __exit__(self, *exc) -> None:
-        for thing in self._own:  # the client first, then its cluster
-            thing.close()
-        if self._own:
-            self.client = None
-        self._own.clear()
+        for own in (self._client, self._cluster):  # the client first, then its cluster
+            if own is not None:
+                own.close()
+        self._client = self._cluster = None
 
     def map(self, fn, arguments: list, key: str = "srrr-task", progress: str | None = None,
             unit: str = "task") -> list:
@@ -113,7 +109,8 @@ class Tasks:
                 return out
             from dask.distributed import as_completed
 
-            futures = [self.client.submit(fn, *args, key=f"{key}-{i}", pure=False) for i, args in enumerate(arguments)]
+            client = self.client or self._client
+            futures = [client.submit(fn, *args, key=f"{key}-{i}", pure=False) for i, args in enumerate(arguments)]
             index = {future.key: i for i, future in enumerate(futures)}
             results = [None] * len(futures)
             for future in as_completed(futures):

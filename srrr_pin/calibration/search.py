@@ -192,12 +192,17 @@ def fit_pairs(step_fits, current: Fit, max_effects: int, fitter: Fitter, step) -
     0.354 % from their start values).  So a pair that leaves more than :data:`SHORT_OF_PREDICTION` times
     its first-order prediction is fitted again from the current fit's values with its new candidates
     at their start values, and the better fit stands (:class:`~srrr_pin.calibration.jobs.Fitter`).
+
+    A pair predicted to leave more than the step's best fit alone is not fitted: together the two
+    cannot reach a part of the residual that the best fit explains (the example lab's drives or joint
+    masses with the BC rods, which ended far from the step's best; a quarter of the pairs' time).
     """
     n_cur = len(current.spec.candidates)
+    best_single = min(f.train.sse_f for f in step_fits)
     pairs, seen = [], set()
     for fa, fb in pair_sources(step_fits, current) + family_pairs(step_fits, current, max_effects):
         spec = combined(fa, fb, current, max_effects)
-        if spec is None or spec.candidates in seen:
+        if spec is None or spec.candidates in seen or predicted_pair_sse(current, fa, fb) > best_single:
             continue
         seen.add(spec.candidates)
         pairs.append((spec, fa, fb))

@@ -128,3 +128,50 @@ def test_a_backward_pass_that_frees_a_full_budget_is_followed_by_more_forward_st
     monkeypatch.setattr(search, "ROUNDS", 1)
     assert search.search(None, [], 6, None)[1] is after_drop
     assert forward_from == [()]
+
+
+def test_a_pair_predicted_to_leave_more_than_the_step_s_best_fit_is_not_fitted():
+    """Pairs are screened to first order (:func:`predicted_pair_sse`): the feet with the payload (each
+    explains what the other leaves) and the feet with either drive are fitted; two effects that together
+    cannot reach a part of the residual that the step's best fit explains alone are not (the drives at B
+    and C, or either with the payload, leave the third mode's error whole: the issue's pruning)."""
+    import numpy as np
+
+    import srrr_pin.calibration.search as search
+    from srrr_pin.calibration.candidates import Spec
+
+    by_name = {c.name: c for c in candidate_library()}
+
+    def fit(names, errors, cv):
+        errors = np.asarray(errors, dtype=float)  # % frequency errors, one pose
+        spec = Spec(tuple(by_name[n] for n in names))
+        return SimpleNamespace(spec=spec, x=np.zeros(len(spec.x0())), cv_score=cv, implausible=[],
+                               train=SimpleNamespace(sse_f=float((errors / 100) @ (errors / 100)),
+                                                     per_pose={"p": {"freq_error_pct": list(errors)}}))
+
+    current = fit((), [1.0, 1.0, 1.0, 1.0], 0.0)
+    feet = fit(["foot_compliance (all limbs)"], [0.0, 0.0, 0.0, 1.0], -3.0)  # the step's best alone
+    payload = fit(["payload"], [1.0, 1.0, 1.0, 0.0], -2.0)
+    drive_b = fit(["joint_compliance B (all limbs)"], [0.7, 1.0, 1.0, 0.9], -1.0)
+    drive_c = fit(["joint_compliance C (all limbs)"], [1.0, 0.7, 1.0, 0.95], -1.1)
+    fitted = []
+
+    def fitter(jobs, step, label):
+        out = []
+        for job in jobs:
+            fitted.append(frozenset(c.name for c in job.spec.candidates))
+            out.append(fit([c.name for c in job.spec.candidates], [0.0] * 4, -9.0))
+            fitter.known[job.spec.candidates] = out[-1]
+        return out
+
+    fitter.known = {}
+    assert feet.train.sse_f == pytest.approx(1e-4)
+    assert search.predicted_pair_sse(current, feet, payload) == pytest.approx(0.0, abs=1e-20)
+    assert search.predicted_pair_sse(current, feet, drive_b) < 1e-4
+    assert search.predicted_pair_sse(current, drive_b, drive_c) > 1.05e-4  # the third mode's error stays
+    assert search.predicted_pair_sse(current, payload, drive_c) >= 2e-4 - 1e-12  # the first and third stay
+    pairs = search.fit_pairs([feet, payload, drive_b, drive_c], current, 6, fitter, 1)
+    assert set(fitted) == {frozenset({"foot_compliance (all limbs)", "payload"}),
+                           frozenset({"foot_compliance (all limbs)", "joint_compliance B (all limbs)"}),
+                           frozenset({"foot_compliance (all limbs)", "joint_compliance C (all limbs)"})}
+    assert len(fitted) == len(pairs) == 3

@@ -202,22 +202,24 @@ def fit_pairs(step_fits, current: Fit, max_effects: int, fitter: Fitter, step) -
     pairs, seen = [], set()
     for fa, fb in pair_sources(step_fits, current) + family_pairs(step_fits, current, max_effects):
         spec = combined(fa, fb, current, max_effects)
-        if spec is None or spec.candidates in seen or predicted_pair_sse(current, fa, fb) > best_single:
+        if spec is None or spec.candidates in seen:
+            continue
+        predicted = predicted_pair_sse(current, fa, fb)
+        if predicted > best_single:
             continue
         seen.add(spec.candidates)
-        pairs.append((spec, fa, fb))
+        pairs.append((spec, fa, fb, predicted))
     label = f"step {step}: pairs"
-    fits = fitter([FitJob(spec, np.concatenate([fa.x, fb.x[len(current.x):]])) for spec, fa, fb in pairs], step,
+    fits = fitter([FitJob(spec, np.concatenate([fa.x, fb.x[len(current.x):]])) for spec, fa, fb, _ in pairs], step,
                   label)
-    best = min(f.train.sse_f for f in step_fits + fits)  # a pair predicted to leave more cannot become the best
+    best = min([best_single] + [f.train.sse_f for f in fits])  # a pair predicted to leave more cannot become the best
     again = []
-    for (spec, fa, fb), fit in zip(pairs, fits):
-        predicted = predicted_pair_sse(current, fa, fb)
+    for (spec, _, _, predicted), fit in zip(pairs, fits):
         if fit.train.sse_f > SHORT_OF_PREDICTION * predicted and predicted < best:
             again.append(FitJob(spec, np.concatenate([current.x, Spec(spec.candidates[n_cur:]).x0()])))
     if again:
         fitter(again, step, f"step {step}: pairs from their start values")
-    return [fitter.known[spec.candidates] for spec, _, _ in pairs]
+    return [fitter.known[spec.candidates] for spec, *_ in pairs]
 
 
 def swap_jobs(chosen, scores, starts, current: Fit) -> list:

@@ -51,6 +51,11 @@ class Tasks:
         return self.client is None and (self.scheduler == "serial" or (self.scheduler is None and not self.workers))
 
     @property
+    def _running(self):
+        """The client the tasks go to: the user's, else the one this runner started."""
+        return self.client if self.client is not None else self._client
+
+    @property
     def label(self) -> str:
         """``serial``, ``local:N``, ``client`` or the scheduler's address: where the tasks ran."""
         if self.client is not None:
@@ -70,7 +75,7 @@ class Tasks:
                                              dashboard_address=":0", silence_logs=40)
             self._client = Client(self._cluster if self._cluster is not None else self.scheduler)
         if self.warm_up is not None:
-            (self.client or self._client).run(self.warm_up)
+            self._running.run(self.warm_up)
         return self
 
     def __exit__(self, *exc) -> None:
@@ -109,7 +114,7 @@ class Tasks:
                 return out
             from dask.distributed import as_completed
 
-            client = self.client or self._client
+            client = self._running
             futures = [client.submit(fn, *args, key=f"{key}-{i}", pure=False) for i, args in enumerate(arguments)]
             index = {future.key: i for i, future in enumerate(futures)}
             results = [None] * len(futures)
